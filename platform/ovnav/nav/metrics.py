@@ -1,0 +1,91 @@
+"""Navigation metrics: success, SPL, collisions, and their aggregation over episodes and seeds.
+
+Success: the agent called STOP within ``SUCCESS_RADIUS_M`` (straight-line distance on the floor) of
+a goal viewpoint. SPL = S * l_opt / max(l_opt, l_path) with l_opt the geodesic start-to-nearest-
+viewpoint distance and l_path the length the robot actually travelled. Collisions: the number of
+forward moves the world reported as blocked.
+"""
+
+import math
+from collections import defaultdict
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+SUCCESS_RADIUS_M = 0.25
+MAX_EPISODE_STEPS = 500
+
+
+def nearest_viewpoint_m(xy_m: tuple[float, float], viewpoints_xy_m: np.ndarray) -> float:
+    """Straight-line metres from ``xy_m`` to the nearest of (N, 2) viewpoints."""
+    d = np.asarray(viewpoints_xy_m, np.float64).reshape(-1, 2) - np.asarray(xy_m, np.float64)
+    return float(np.sqrt((d * d).sum(axis=1)).min())
+
+
+def is_success(stopped: bool, xy_m: tuple[float, float], viewpoints_xy_m: np.ndarray,
+               radius_m: float = SUCCESS_RADIUS_M) -> bool:
+    """STOP within ``radius_m`` of a viewpoint (the boundary counts as success)."""
+    return bool(stopped) and nearest_viewpoint_m(xy_m, viewpoints_xy_m) <= radius_m
+
+
+def spl(success: bool, optimal_m: float, path_m: float) -> float:
+    """Success weighted by path length: S * l_opt / max(l_opt, l_path)."""
+    if not success:
+        return 0.0
+    denominator = max(optimal_m, path_m)
+    return 1.0 if denominator <= 0.0 else float(optimal_m / denominator)
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    episode_id: str
+    scene: str
+    category: str
+    goal_text: str
+    success: bool
+    spl: float
+    collisions: int
+    steps: int
+    path_m: float
+    geodesic_distance_m: float
+    final_distance_m: float
+    seed: int
+    stopped: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _mean_std(values: list[float]) -> dict[str, float]:
+    arr = np.asarray(values, np.float64)
+    if arr.size == 0:
+        return {"mean": math.nan, "std": math.nan}
+    return {"mean": float(arr.mean()), "std": float(arr.std(ddof=1)) if arr.size > 1 else 0.0}
+
+
+def _rates(results: list[EpisodeResult]) -> dict[str, float]:
+    return {
+        "sr": float(np.mean([r.success for r in results])),
+        "spl": float(np.mean([r.spl for r in results])),
+        "collisions": float(np.mean([r.collisions for r in results])),
+        "episodes": len(results),
+    }
+
+
+def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
+    """SR, SPL and collisions per episode as mean and std over seeds (std of the per-seed means,
+    ddof 1), the same pooled per category, and the number of episodes."""
+    by_seed: dict[int, list[EpisodeResult]] = defaultdict(list)
+    by_category: dict[str, list[EpisodeResult]] = defaultdict(list)
+    for r in results:
+        by_seed[r.seed].append(r)
+        by_category[r.category].append(r)
+    per_seed = {seed: _rates(rs) for seed, rs in sorted(by_seed.items())}
+    return {
+        "episodes": len(results),
+        "seeds": sorted(by_seed),
+        **{k: _mean_std([s[k] for s in per_seed.values()]) for k in ("sr", "spl", "collisions")},
+        "per_seed": per_seed,
+        "per_category": {c: _rates(rs) for c, rs in sorted(by_category.items())},
+    }
