@@ -1,0 +1,134 @@
+"""One training update over a filled rollout: PPO, DAgger and their mixes (see ``mixing``).
+
+Per minibatch: total = value_loss_coef * L_value + action_loss - entropy_coef * H + seg_loss_coef * L_seg,
+action_loss = mean(w_ppo * L_PPO + w_dagger * L_DAgger). Advantages are not normalised by default.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import torch
+
+from ovnav.learning import losses
+from ovnav.learning.config import TrainConfig
+from ovnav.learning.mixing import LossMixer
+from ovnav.learning.rollout import RolloutStorage
+
+
+class ChunkForward(torch.nn.Module):
+    """Wraps ``agent.forward_chunks`` as a module ``forward`` so that DDP can hook it."""
+
+    def __init__(self, agent):
+        super().__init__()
+        self.network = agent.network
+        self._agent = agent
+
+    def forward(self, inputs, position_ids, valid):
+        return self._agent.forward_chunks(inputs, position_ids, valid)
+
+
+@dataclass(frozen=True)
+class UpdateContext:
+    env_steps: int
+    """env steps (all ranks) done before this update"""
+    update: int
+    """0-based update index"""
+    lr: float
+    clip_param: float
+
+
+def _identity(x: torch.Tensor) -> torch.Tensor:
+    return x
+
+
+def update_policy(
+    forward: torch.nn.Module,
+    parameters: list[torch.nn.Parameter],
+    optimizer: torch.optim.Optimizer,
+    storage: RolloutStorage,
+    advantages: torch.Tensor,
+    returns: torch.Tensor,
+    mixer: LossMixer,
+    config: TrainConfig,
+    context: UpdateContext,
+    generator: torch.Generator,
+    all_reduce_mean: Callable[[torch.Tensor], torch.Tensor] = _identity,
+) -> dict[str, float]:
+    """Run ``ppo_epochs`` x ``num_minibatches`` optimiser steps; return the update's mean statistics.
+
+    ``forward`` is ``ChunkForward`` (or its DDP wrapper); ``all_reduce_mean`` averages a tensor over
+    ranks (the EALM entropy, so that every rank computes the same lambda).
+    """
+    for group in optimizer.param_groups:
+        group["lr"] = context.lr
+    totals: dict[str, float] = {}
+    count = 0
+    for _ in range(config.ppo_epochs):
+        batches = storage.minibatches(
+            config.num_minibatches, advantages, returns, config.context_length, config.max_positions,
+            config.shuffle_position_ids, generator,
+        )
+        for mb in batches:
+            logits, values, seg_loss = forward(mb.inputs, mb.position_ids, mb.valid)
+            v = mb.valid
+            logits, values = logits[v], values[v]
+            adv = mb.advantages[v]
+            if config.normalize_advantage:
+                adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+            sample_entropy = losses.entropy(logits)
+            mean_entropy = float(all_reduce_mean(sample_entropy.detach().mean()))
+            mix = mixer.mix(sample_entropy.detach(), mean_entropy, context.env_steps, context.update)
+            new_log_prob = losses.log_prob(logits, mb.actions[v])
+            ppo_i, ratio = losses.ppo_surrogate(new_log_prob, mb.old_log_probs[v], adv, context.clip_param)
+            teacher = mb.teacher_actions[v]
+            labelled = teacher >= 0
+            dagger_i = losses.dagger_loss(logits, teacher.clamp(min=0)) * labelled
+            value_l = losses.value_loss(values, mb.old_values[v], mb.returns[v], config.value_clip).mean()
+            if mix.critic_only:
+                action_loss = torch.zeros(())
+                entropy_term = torch.zeros(())
+            else:
+                action_loss = (mix.ppo * ppo_i + mix.dagger * dagger_i).mean()
+                entropy_term = sample_entropy.mean()
+            total = (
+                config.value_loss_coef * value_l + action_loss - config.entropy_coef * entropy_term
+                + config.seg_loss_coef * seg_loss
+            )
+            optimizer.zero_grad(set_to_none=True)
+            total.backward()
+            grad_norm = torch.nn.utils.clip_grad_norm_(parameters, config.max_grad_norm)
+            optimizer.step()
+            stats = {
+                "loss/total": float(total),
+                "loss/value": float(value_l),
+                "loss/ppo_actor": float(ppo_i.mean()),
+                "loss/dagger": float(dagger_i.sum() / labelled.sum().clamp(min=1)),
+                "loss/action": float(action_loss),
+                "loss/seg": float(seg_loss),
+                "entropy": float(sample_entropy.mean()),
+                "lambda": mix.lam,
+                "ppo/ratio": float(ratio.mean()),
+                "ppo/clip_fraction": float(((ratio - 1.0).abs() > context.clip_param).float().mean()),
+                "grad_norm": float(grad_norm),
+                "critic_only": float(mix.critic_only),
+            }
+            for key, value in stats.items():
+                totals[key] = totals.get(key, 0.0) + value
+            count += 1
+    out = {key: value / count for key, value in totals.items()}
+    out["entropy_ema"] = mixer.entropy_ema if mixer.entropy_ema is not None else float("nan")
+    out["lr"] = context.lr
+    return out
+
+
+def learning_rate(config: TrainConfig, update: int, num_updates: int) -> float:
+    """Linear decay from ``lr`` towards 0 over ``num_updates`` (paper), or constant (authors' code)."""
+    if config.lr_schedule == "constant":
+        return config.lr
+    return config.lr * (1.0 - update / max(1, num_updates))
+
+
+def clip_param(config: TrainConfig, update: int, num_updates: int) -> float:
+    if not config.linear_clip_decay:
+        return config.clip_param
+    return config.clip_param * (1.0 - update / max(1, num_updates))
