@@ -1,0 +1,148 @@
+"""The paper's privileged frontier explorer (the default ``expert`` teacher).
+
+It keeps a fog-of-war map on the top-down grid: each step, the cells the camera could see (within
+``visibility_m`` and the camera's horizontal FOV, rays stopped by obstacles at robot height) become
+explored. Frontiers are explored navigable cells next to unexplored free cells. While the goal is far,
+it drives to the nearest frontier by geodesic path length (one Dijkstra from the robot over the
+navigable grid, which is A* with a zero heuristic towards the set of frontiers) and keeps that target
+until it is explored or reached. Once within ``beeline_m`` of the nearest goal viewpoint (geodesic),
+it follows the goal's shortest path; at the goal it turns to face the object and STOPs.
+
+Exploration is privileged the way the paper's is: the planner knows the true navigable grid; only
+the choice of where to look is limited by what has been seen.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from ovnav.nav.geodesic import DistanceField
+from ovnav.nav.teachers import (
+    ARRIVED_M,
+    PrivilegedState,
+    face_or_stop,
+    greedy_step,
+    nearest_viewpoint_m,
+)
+from ovnav.sim.actions import Action
+
+
+@dataclass(frozen=True)
+class FrontierConfig:
+    visibility_m: float = 3.0
+    beeline_m: float = 3.5
+    """Switch to the goal's shortest path once the geodesic distance to a viewpoint is below this."""
+    target_reached_m: float = 0.5
+    min_target_m: float = 0.5
+    """Prefer frontiers at least this far (geodesic) so a target is never the cell the robot is on."""
+    near_explored_m: float = 0.3
+    """The robot's own surroundings count as seen (it cannot stand somewhere without knowing it)."""
+    ray_step_deg: float = 1.0
+
+
+def visible_cells(free: np.ndarray, resolution_m: float, cell: tuple[int, int], yaw_rad: float,
+                  hfov_deg: float, range_m: float, ray_step_deg: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """``(rows, cols)`` of the cells seen from ``cell`` facing ``yaw_rad``.
+
+    Rays fan over the FOV; each walks in half-cell steps and stops after its first non-free cell
+    (that cell is seen too). Rows grow with world y, columns with world x (the grid convention).
+    """
+    half = math.radians(hfov_deg) / 2
+    angles = yaw_rad + np.radians(np.arange(-math.degrees(half), math.degrees(half) + 1e-9, ray_step_deg))
+    steps = np.arange(0.0, range_m / resolution_m, 0.5)
+    rows = np.rint(cell[0] + np.outer(np.sin(angles), steps)).astype(int)
+    cols = np.rint(cell[1] + np.outer(np.cos(angles), steps)).astype(int)
+    h, w = free.shape
+    inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+    rows_c, cols_c = np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)
+    blocked = ~free[rows_c, cols_c] | ~inside
+    # a sample is seen when no earlier sample of its ray was blocked
+    earlier_blocked = np.cumsum(blocked, axis=1) - blocked
+    seen = (earlier_blocked == 0) & inside
+    return rows_c[seen], cols_c[seen]
+
+
+class FrontierExplorer:
+    """Frontier exploration, then the goal's shortest path, face the object, STOP."""
+
+    name = "expert"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig()):
+        self.seed = seed
+        self.config = config
+        self.explored: np.ndarray | None = None
+        self.target_cell: tuple[int, int] | None = None
+        self.target_field: DistanceField | None = None
+        self.mode = "explore"
+
+    def reset(self, state: PrivilegedState) -> None:
+        self.explored = np.zeros(state.grid.free.shape, bool)
+        self.target_cell, self.target_field, self.mode = None, None, "explore"
+
+    def _observe(self, state: PrivilegedState) -> None:
+        grid, c = state.grid, self.config
+        x, y, yaw = state.pose
+        cell = grid.world_to_cell(x, y)
+        rows, cols = visible_cells(grid.free, grid.resolution_m, cell, yaw, state.hfov_deg, c.visibility_m,
+                                   c.ray_step_deg)
+        self.explored[rows, cols] = True
+        k = int(math.ceil(c.near_explored_m / grid.resolution_m))
+        h, w = self.explored.shape
+        self.explored[max(0, cell[0] - k):min(h, cell[0] + k + 1), max(0, cell[1] - k):min(w, cell[1] + k + 1)] = True
+
+    def frontiers(self, state: PrivilegedState) -> np.ndarray:
+        """(H, W) bool: explored navigable cells with an unexplored free 4-neighbour."""
+        unexplored_free = state.grid.free & ~self.explored
+        near_unexplored = ndimage.binary_dilation(unexplored_free, structure=ndimage.generate_binary_structure(2, 1))
+        return self.explored & state.grid.navigable & near_unexplored
+
+    def _choose_target(self, state: PrivilegedState, frontier: np.ndarray) -> None:
+        grid, c = state.grid, self.config
+        start = grid.world_to_cell(*state.pose[:2])
+        if not math.isfinite(state.goal_field.cell_value(*start)):
+            start = state.goal_field.nearest_reachable_cell(*state.pose[:2]) or start
+        dist, _ = state.graph.distances_from(start)
+        candidates = np.where(frontier & np.isfinite(dist), dist, np.inf)
+        far = np.where(candidates >= c.min_target_m, candidates, np.inf)
+        pick = far if np.isfinite(far).any() else candidates
+        if not np.isfinite(pick).any():
+            self.target_cell, self.target_field = None, None
+            return
+        self.target_cell = tuple(int(v) for v in np.unravel_index(int(np.argmin(pick)), pick.shape))
+        self.target_field = DistanceField(grid, state.graph.distance_field([self.target_cell]))
+
+    def act(self, state: PrivilegedState) -> Action:
+        if self.explored is None:
+            self.reset(state)
+        self._observe(state)
+        x, y, _ = state.pose
+        if nearest_viewpoint_m(state) <= ARRIVED_M:
+            return face_or_stop(state)
+        if self.mode == "explore" and state.goal_field.at(x, y) <= self.config.beeline_m:
+            self.mode = "goal"
+        if self.mode == "explore":
+            action = self._explore_step(state)
+            if action is not None:
+                return action
+            self.mode = "goal"  # nothing left to explore: the goal's path
+        action = greedy_step(state.goal_field, state.grid, state.pose)
+        return face_or_stop(state) if action == Action.STOP else action
+
+    def _explore_step(self, state: PrivilegedState) -> Action | None:
+        frontier = self.frontiers(state)
+        stale = self.target_cell is None or not frontier[self.target_cell] or (
+            self.target_field.at(*state.pose[:2]) <= self.config.target_reached_m
+        )
+        for _ in range(2):
+            if stale:
+                self._choose_target(state, frontier)
+                if self.target_cell is None:
+                    return None
+            action = greedy_step(self.target_field, state.grid, state.pose)
+            if action != Action.STOP:
+                return action
+            frontier[self.target_cell] = False  # reached: take the next frontier
+            stale = True
+        return None

@@ -1,0 +1,165 @@
+"""Teachers: discrete-action experts that see privileged state (true pose, the grid, the episode).
+
+``TEACHERS`` maps a name to a class: ``expert`` (the paper's frontier explorer,
+``ovnav.nav.frontier``), ``shortest-path`` (follows the goal's geodesic field) and ``random``.
+Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Action`` each step;
+``build_teacher(name, seed)`` makes one. The environment hands out the state with
+``ObjectNavEnv.privileged_state()``.
+
+Both planners move greedily on a geodesic distance field: of the 12 headings reachable by 30 deg
+turns, they pick the one whose 0.25 m forward move (through navigable cells only) ends lowest on the
+field, keep the current heading when it is nearly as good (no dithering), and turn the short way
+towards the chosen heading. Turns add no path length, so paths stay close to the geodesic.
+"""
+
+import importlib
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from ovnav.errors import UserError
+from ovnav.nav.episodes import Episode
+from ovnav.nav.geodesic import DistanceField, GridGraph, line_of_sight
+from ovnav.sim.actions import FORWARD_STEP_M, TURN_STEP_DEG, Action
+
+ARRIVED_M = 0.1
+"""Teachers consider a goal reached within this straight distance of a viewpoint (success: 0.25 m)."""
+FACING_TOLERANCE_DEG = TURN_STEP_DEG / 2
+HEADING_KEEP_M = 0.01
+"""Keep the current heading when its move ends at most this much higher than the best heading's."""
+
+
+@dataclass
+class PrivilegedState:
+    """What a teacher may look at; shared by reference, do not modify."""
+
+    pose: tuple[float, float, float]
+    """Ground-truth (x_m, y_m, yaw_rad)."""
+    grid: Any
+    """The scene's ``OccupancyGrid``."""
+    graph: GridGraph
+    goal_field: DistanceField
+    episode: Episode
+    viewpoints_xy_m: np.ndarray
+    """(N, 2) every goal viewpoint."""
+    instance_xy_m: np.ndarray
+    """(K, 2) centres of the goal instances (what to face at the end)."""
+    hfov_deg: float
+    step: int
+
+
+class Teacher(Protocol):
+    name: str
+
+    def reset(self, state: PrivilegedState) -> None: ...
+
+    def act(self, state: PrivilegedState) -> Action: ...
+
+
+def wrap_rad(angle: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def forward_is_clear(grid: Any, x_m: float, y_m: float, yaw_rad: float, distance_m: float = FORWARD_STEP_M) -> bool:
+    """True when the straight move of ``distance_m`` stays on navigable cells."""
+    end = (x_m + distance_m * math.cos(yaw_rad), y_m + distance_m * math.sin(yaw_rad))
+    return line_of_sight(grid.navigable, grid.world_to_cell(x_m, y_m), grid.world_to_cell(*end))
+
+
+def turn_towards(yaw_rad: float, target_yaw_rad: float) -> Action:
+    """The turn that reaches ``target_yaw_rad`` the short way (left is counter-clockwise)."""
+    return Action.TURN_LEFT if wrap_rad(target_yaw_rad - yaw_rad) > 0 else Action.TURN_RIGHT
+
+
+def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float]) -> Action:
+    """One move down ``field``: forward when the current heading is (nearly) best, else a turn.
+
+    Returns ``STOP`` only when no heading lowers the field (the caller decides what that means).
+    """
+    x, y, yaw = pose
+    here = field.at(x, y)
+    n = int(round(360 / TURN_STEP_DEG))
+    best_value, best_k, current_value = math.inf, None, math.inf
+    for k in range(n):
+        k_signed = k if k <= n // 2 else k - n
+        heading = yaw + math.radians(k_signed * TURN_STEP_DEG)
+        if not forward_is_clear(grid, x, y, heading):
+            continue
+        value = field.at(x + FORWARD_STEP_M * math.cos(heading), y + FORWARD_STEP_M * math.sin(heading))
+        value += 1e-4 * abs(k_signed)  # ties go to the heading needing fewer turns
+        if k == 0:
+            current_value = value
+        if value < best_value:
+            best_value, best_k = value, k_signed
+    if best_k is None or not best_value < here:
+        return Action.STOP
+    if current_value < here and current_value <= best_value + HEADING_KEEP_M:
+        return Action.MOVE_FORWARD
+    return Action.TURN_LEFT if best_k > 0 else Action.TURN_RIGHT
+
+
+def face_or_stop(state: PrivilegedState) -> Action:
+    """At the goal: turn to face the nearest goal instance (within half a turn step), then STOP."""
+    x, y, yaw = state.pose
+    d = state.instance_xy_m - np.array([x, y])
+    nearest = d[int(np.argmin((d * d).sum(axis=1)))]
+    target = math.atan2(nearest[1], nearest[0])
+    if abs(math.degrees(wrap_rad(target - yaw))) <= FACING_TOLERANCE_DEG:
+        return Action.STOP
+    return turn_towards(yaw, target)
+
+
+def nearest_viewpoint_m(state: PrivilegedState) -> float:
+    d = state.viewpoints_xy_m - np.array(state.pose[:2])
+    return float(np.sqrt((d * d).sum(axis=1)).min())
+
+
+class ShortestPathTeacher:
+    """Follows the goal's geodesic field to the nearest viewpoint, faces the object, STOPs."""
+
+    name = "shortest-path"
+
+    def __init__(self, seed: int = 0):
+        self.seed = seed
+
+    def reset(self, state: PrivilegedState) -> None:
+        pass
+
+    def act(self, state: PrivilegedState) -> Action:
+        if nearest_viewpoint_m(state) <= ARRIVED_M:
+            return face_or_stop(state)
+        action = greedy_step(state.goal_field, state.grid, state.pose)
+        return face_or_stop(state) if action == Action.STOP else action
+
+
+class RandomTeacher:
+    """Uniformly random among the four navigation actions (STOP included), seeded."""
+
+    name = "random"
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, state: PrivilegedState) -> None:
+        pass
+
+    def act(self, state: PrivilegedState) -> Action:
+        return Action(int(self.rng.integers(0, 4)))
+
+
+TEACHERS: dict[str, str] = {
+    "expert": "ovnav.nav.frontier:FrontierExplorer",
+    "shortest-path": "ovnav.nav.teachers:ShortestPathTeacher",
+    "random": "ovnav.nav.teachers:RandomTeacher",
+}
+
+
+def build_teacher(name: str, seed: int = 0) -> Teacher:
+    """A teacher by name (see ``TEACHERS``)."""
+    if name not in TEACHERS:
+        raise UserError(f"unknown teacher {name!r}; choose one of: {', '.join(TEACHERS)}")
+    module, cls = TEACHERS[name].split(":")
+    return getattr(importlib.import_module(module), cls)(seed=seed)
