@@ -99,16 +99,16 @@ def update_policy(
             grad_norm = torch.nn.utils.clip_grad_norm_(parameters, config.max_grad_norm)
             optimizer.step()
             stats = {
-                "loss/total": float(total),
-                "loss/value": float(value_l),
-                "loss/ppo_actor": float(ppo_i.mean()),
-                "loss/dagger": float(dagger_i.sum() / labelled.sum().clamp(min=1)),
-                "loss/action": float(action_loss),
-                "loss/seg": float(seg_loss),
+                "loss/total": float(total.detach()),
+                "loss/value": float(value_l.detach()),
+                "loss/ppo_actor": float(ppo_i.detach().mean()),
+                "loss/dagger": float(dagger_i.detach().sum() / labelled.sum().clamp(min=1)),
+                "loss/action": float(action_loss.detach()),
+                "loss/seg": float(seg_loss.detach()),
                 "entropy": float(sample_entropy.mean()),
                 "lambda": mix.lam,
-                "ppo/ratio": float(ratio.mean()),
-                "ppo/clip_fraction": float(((ratio - 1.0).abs() > context.clip_param).float().mean()),
+                "ppo/ratio": float(ratio.detach().mean()),
+                "ppo/clip_fraction": float(((ratio.detach() - 1.0).abs() > context.clip_param).float().mean()),
                 "grad_norm": float(grad_norm),
                 "critic_only": float(mix.critic_only),
             }

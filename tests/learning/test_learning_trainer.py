@@ -1,0 +1,132 @@
+"""The training loop on a toy corridor: DAgger learns, every algorithm runs, resume is exact,
+checkpoints are atomic, and two gloo ranks keep identical parameters."""
+
+import os
+import socket
+from pathlib import Path
+
+import pytest
+import torch
+import torch.multiprocessing as mp
+
+from learning_toys import CorridorVecEnv, MLPAgent
+from ovnav.errors import UserError
+from ovnav.learning import checkpoint as ckpt
+from ovnav.learning import distributed as D
+from ovnav.learning.config import ALGOS, TrainConfig
+from ovnav.learning.run_log import read_metrics
+from ovnav.learning.trainer import Trainer
+
+SOLO = D.DistContext(rank=0, world_size=1, local_rank=0, device=torch.device("cpu"))
+
+
+def _config(**kw) -> TrainConfig:
+    base = dict(num_envs=4, rollout_steps=16, total_steps=4 * 16 * 6, lr=3e-3, checkpoint_every=2, seed=3)
+    return TrainConfig(**{**base, **kw})
+
+
+def _trainer(tmp: Path, config: TrainConfig, resume=False, on_update=None, ctx=SOLO) -> Trainer:
+    env = CorridorVecEnv(config.num_envs, seed=10 + ctx.rank)
+    agent = MLPAgent(obs_dim=env.max_d + 1, seed=0)
+    return Trainer(config, agent, env, tmp, ctx, resume=resume, progress=False, on_update=on_update)
+
+
+def _imitation_loss(agent: MLPAgent) -> float:
+    states = torch.eye(5)
+    teacher = torch.tensor([0, 1, 1, 1, 1])
+    logits, _, _ = agent.forward_chunks({"state": states}, None, None)
+    return float(torch.nn.functional.cross_entropy(logits, teacher).detach())
+
+
+def test_dagger_lowers_imitation_loss_and_raises_train_success(tmp_path):
+    config = _config(algo="dagger", total_steps=4 * 16 * 25, lr=1e-2, entropy_coef=0.0)
+    trainer = _trainer(tmp_path, config)
+    before = _imitation_loss(trainer.agent)
+    trainer.train()
+    after = _imitation_loss(trainer.agent)
+    assert after < 0.5 * before
+    sr = read_metrics(tmp_path)["train/success"]
+    assert sr[-1] > 0.6 and sr[-1] > sr[1] + 0.3, sr
+    assert (tmp_path / "checkpoint.pt").exists() and (tmp_path / "tb").is_dir()
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_every_algorithm_trains_and_logs_its_terms(tmp_path, algo):
+    config = _config(algo=algo, total_steps=4 * 16 * 2, switch_start_steps=32, switch_end_steps=96,
+                     dagrl_switch_steps=64, dagrl_critic_warmup_updates=1)
+    _trainer(tmp_path, config).train()
+    m = read_metrics(tmp_path)
+    assert m["update"] == [1.0, 2.0]
+    for key in ("loss/value", "loss/ppo_actor", "loss/dagger", "loss/seg", "entropy", "lambda", "lr",
+                "train/success", "train/spl", "train/collisions", "steps_per_s", "entropy_ema"):
+        assert key in m, key
+    assert m["lr"][1] < m["lr"][0]  # linear decay
+
+
+def _params(trainer: Trainer) -> torch.Tensor:
+    return torch.cat([p.detach().flatten() for p in trainer.agent.network.parameters()])
+
+
+class _Killed(Exception):
+    pass
+
+
+def test_resume_after_kill_equals_uninterrupted_run(tmp_path):
+    config = _config(algo="ealm", total_steps=4 * 16 * 4)
+    straight = _trainer(tmp_path / "a", config)
+    straight.train()
+
+    def die_after_two(info):
+        if info["update"] == 3:  # update 3 is lost, the checkpoint of update 2 survives
+            raise _Killed
+
+    with pytest.raises(_Killed):
+        _trainer(tmp_path / "b", config, on_update=die_after_two).train()
+    assert ckpt.read_checkpoint(tmp_path / "b" / "checkpoint.pt")["counters"]["update"] == 2
+    resumed = _trainer(tmp_path / "b", config, resume=True)
+    assert resumed.notes == []
+    resumed.train()
+    torch.testing.assert_close(_params(resumed), _params(straight), rtol=0, atol=0)
+    assert resumed.mixer.entropy_ema == straight.mixer.entropy_ema
+    assert read_metrics(tmp_path / "b")["update"] == [1.0, 2.0, 3.0, 4.0]
+
+
+def test_checkpoint_write_is_atomic(tmp_path):
+    path = tmp_path / "checkpoint.pt"
+    ckpt.write_atomic({"x": torch.ones(3)}, path)
+
+    class Unpicklable:
+        def __reduce__(self):
+            raise RuntimeError("disk full halfway")
+
+    with pytest.raises(RuntimeError):
+        ckpt.write_atomic({"x": torch.zeros(10_000), "bad": Unpicklable()}, path)
+    assert torch.equal(ckpt.read_checkpoint(path)["x"], torch.ones(3))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.pt"]
+    path.write_bytes(path.read_bytes()[:20])
+    with pytest.raises(UserError, match="not a readable training checkpoint"):
+        ckpt.read_checkpoint(path)
+
+
+def _rank_main(rank: int, world: int, port: int, out_dir: str) -> None:
+    os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK=str(rank), WORLD_SIZE=str(world),
+                      LOCAL_RANK=str(rank))
+    torch.set_num_threads(1)
+    ctx = D.init_distributed("cpu")
+    config = _config(algo="ealm", total_steps=2 * 4 * 16 * 2)
+    trainer = _trainer(Path(out_dir), config, ctx=ctx)
+    trainer.train()
+    torch.save(_params(trainer), Path(out_dir) / f"params{rank}.pt")
+    D.shutdown(ctx)
+
+
+def test_two_gloo_ranks_keep_identical_parameters(tmp_path):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    mp.spawn(_rank_main, args=(2, port, str(tmp_path)), nprocs=2, join=True)
+    p0, p1 = torch.load(tmp_path / "params0.pt"), torch.load(tmp_path / "params1.pt")
+    torch.testing.assert_close(p0, p1, rtol=0, atol=0)
+    initial = _params(_trainer(tmp_path / "fresh", _config()))
+    assert not torch.equal(p0, initial)
+    assert ckpt.read_checkpoint(tmp_path / "checkpoint.pt")["counters"]["world_size"] == 2
