@@ -105,7 +105,7 @@ def update_policy(
                 "loss/dagger": float(dagger_i.detach().sum() / labelled.sum().clamp(min=1)),
                 "loss/action": float(action_loss.detach()),
                 "loss/seg": float(seg_loss.detach()),
-                "entropy": float(sample_entropy.mean()),
+                "entropy": float(sample_entropy.detach().mean()),
                 "lambda": mix.lam,
                 "ppo/ratio": float(ratio.detach().mean()),
                 "ppo/clip_fraction": float(((ratio.detach() - 1.0).abs() > context.clip_param).float().mean()),
