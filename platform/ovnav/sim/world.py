@@ -1,0 +1,212 @@
+"""The simulated robot in a scene: physics, base controller, odometry, actions, sensors and lidar.
+
+``World`` composes a scene MJCF with the Create 3 (``ovnav.sim.compose``), runs the base controller
+at ``robot.CONTROL_PERIOD_S`` (each tick: twist limits -> wheel velocity actuators -> physics ->
+encoders -> odometry) and offers two ways to drive:
+
+- ``execute(action)``: one discrete action, closed loop on odometry (``ovnav.sim.motion``);
+- ``set_twist(v, omega)`` + ``step(duration_s)``: continuous control with the real robot's limits and
+  its 0.5 s command timeout.
+
+The robot camera is the MJCF camera ``World.camera_name`` at the chosen profile's height and field of
+view; ``LOOK_UP`` / ``LOOK_DOWN`` tilt it. Ground truth is ``pose()``; what the robot knows is
+``odometry()`` (equal to the true pose at ``reset``, drifting afterwards when noise is configured).
+"""
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ovnav.scenes.labels import SceneLabels, label_model
+from ovnav.sim import robot
+from ovnav.sim.actions import TILT_STEP_DEG, Action
+from ovnav.sim.camera import PROFILES, CameraProfile
+from ovnav.sim.compose import compose
+from ovnav.sim.controller import TwistController, TwistLimits
+from ovnav.sim.lidar import Mid360, Mid360Config
+from ovnav.sim.motion import ActionResult, MotionConfig, execute
+from ovnav.sim.odometry import OdometryNoise, WheelOdometry
+from ovnav.sim.sensors import RobotSensors, SensorReadings
+
+_SETTLE_S = 0.05
+"""Physics time after ``reset`` for the wheels and caster to settle on the floor."""
+_SPAWN_HEIGHT_M = 0.0005
+
+
+def _yaw_quat(yaw_rad: float) -> np.ndarray:
+    return np.array([math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2)])
+
+
+def _yaw_of(quat_wxyz: np.ndarray) -> float:
+    w, x, y, z = quat_wxyz
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+class _Base:
+    """The ``motion.MotionBase`` the action loop drives: the world's controller tick."""
+
+    def __init__(self, world: "World"):
+        self._world = world
+        self.control_period_s = robot.CONTROL_PERIOD_S
+
+    def odometry_pose(self) -> tuple[float, float, float]:
+        return self._world._odometry.pose()
+
+    def odometry_speed(self) -> tuple[float, float]:
+        odometry = self._world._odometry
+        return odometry.v_mps, odometry.omega_radps
+
+    def drive(self, v_mps: float, omega_radps: float) -> bool:
+        world = self._world
+        world._twist.command(v_mps, omega_radps, world.data.time)
+        world._tick()
+        return world._sensors.hull_contact(world.data)
+
+    def halt(self) -> None:
+        self._world._halt()
+
+    def now_s(self) -> float:
+        return float(self._world.data.time)
+
+
+class World:
+    """A scene with the Create 3 in it.
+
+    ``scene_path``: an MJCF scene without the robot (None: the robot's own floor,
+    ``robots/create3/scene.xml``). ``camera``: the robot camera's profile. ``seed`` seeds odometry
+    noise and the lidar pattern. Raises ``UserError`` for a missing or broken scene file.
+    """
+
+    def __init__(
+        self,
+        scene_path: str | Path | None = None,
+        camera: CameraProfile = PROFILES["ovon"],
+        seed: int = 0,
+        odometry_noise: OdometryNoise | None = None,
+        lidar: Mid360Config = Mid360Config(),
+        motion: MotionConfig = MotionConfig(),
+        limits: TwistLimits = TwistLimits(),
+    ):
+        self.scene_path = None if scene_path is None else Path(scene_path)
+        self.camera = camera
+        self.spec, self.model = compose(self.scene_path, camera)
+        self.data = mujoco.MjData(self.model)
+        source = str(robot.SCENE_XML if self.scene_path is None else self.scene_path)
+        self.labels: SceneLabels = label_model(self.model, source=source)
+        self.camera_name = robot.CAMERA
+        self.lidar_site = robot.LIDAR_SITE
+        self.motion_config = motion
+        self._camera_id = self.model.camera(robot.CAMERA).id
+        self._camera_level_quat = self.model.cam_quat[self._camera_id].copy()
+        self._left_actuator = self.model.actuator(robot.LEFT_WHEEL).id
+        self._right_actuator = self.model.actuator(robot.RIGHT_WHEEL).id
+        self._root = self.data.joint(robot.ROOT_JOINT)
+        self._substeps = round(robot.CONTROL_PERIOD_S / self.model.opt.timestep)
+        self._twist = TwistController(limits)
+        self._odometry = WheelOdometry(odometry_noise, seed)
+        self._sensors = RobotSensors(self.model)
+        self._lidar = Mid360(self.model, robot.LIDAR_SITE, robot.BASE_BODY, lidar, seed)
+        self._base = _Base(self)
+        self.tilt_deg = camera.pitch_deg
+        self.reset(0.0, 0.0, 0.0)
+
+    # -- state -------------------------------------------------------------------------------------
+
+    def reset(self, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Put the robot at rest at ``(x_m, y_m)`` facing ``yaw_rad``; resets the scene's state,
+        the controller, the odometry (to this pose), the camera tilt and the lidar pattern."""
+        mujoco.mj_resetData(self.model, self.data)
+        self._root.qpos[:3] = (x_m, y_m, _SPAWN_HEIGHT_M)
+        self._root.qpos[3:7] = _yaw_quat(yaw_rad)
+        self._twist.reset()
+        self.set_tilt(self.camera.pitch_deg)
+        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_step(self.model, self.data, round(_SETTLE_S / self.model.opt.timestep))
+        self.data.time = 0.0
+        self._odometry.reset(self.pose(), self._sensors.wheel_ticks(self.data))
+        self._lidar.reset()
+
+    def pose(self) -> tuple[float, float, float]:
+        """Ground-truth ``(x_m, y_m, yaw_rad)`` of the robot's base in the scene."""
+        qpos = self._root.qpos
+        return float(qpos[0]), float(qpos[1]), _yaw_of(qpos[3:7])
+
+    def odometry(self) -> tuple[float, float, float]:
+        """The robot's own estimate ``(x_m, y_m, yaw_rad)`` from its wheel encoders."""
+        return self._odometry.pose()
+
+    def odometry_twist(self) -> tuple[float, float]:
+        """``(v_mps, omega_radps)`` measured by the encoders over the last control tick."""
+        return self._odometry.v_mps, self._odometry.omega_radps
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    def set_tilt(self, tilt_deg: float) -> float:
+        """Pitch the camera (positive looks up), limited to +-``robot.TILT_LIMIT_DEG``; returns it."""
+        self.tilt_deg = max(-robot.TILT_LIMIT_DEG, min(robot.TILT_LIMIT_DEG, float(tilt_deg)))
+        half = math.radians(self.tilt_deg) / 2
+        pitch = np.array([math.cos(half), math.sin(half), 0.0, 0.0])
+        mujoco.mju_mulQuat(self.model.cam_quat[self._camera_id], self._camera_level_quat, pitch)
+        return self.tilt_deg
+
+    # -- driving -----------------------------------------------------------------------------------
+
+    def _tick(self) -> None:
+        """One base-controller period: limits -> wheel velocity targets -> physics -> odometry."""
+        data = self.data
+        period_s = robot.CONTROL_PERIOD_S
+        v_mps, omega_radps = self._twist.update(data.time + period_s, period_s)
+        left, right = robot.wheel_speeds_radps(v_mps, omega_radps)
+        data.ctrl[self._left_actuator] = left
+        data.ctrl[self._right_actuator] = right
+        mujoco.mj_step(self.model, data, self._substeps)
+        self._odometry.update(self._sensors.wheel_ticks(data), period_s)
+
+    def _halt(self) -> None:
+        self._twist.halt()
+        self.data.ctrl[self._left_actuator] = 0.0
+        self.data.ctrl[self._right_actuator] = 0.0
+
+    def execute(self, action: Action | int) -> ActionResult:
+        """Run one discrete action to completion (closed loop on odometry).
+
+        ``MOVE_FORWARD`` 0.25 m, ``TURN_LEFT`` / ``TURN_RIGHT`` 30 deg; a blocked move ends early with
+        ``collided=True``. ``STOP`` halts the base. ``LOOK_UP`` / ``LOOK_DOWN`` tilt the camera 30 deg.
+        """
+        action = Action(action)
+        if action in (Action.LOOK_UP, Action.LOOK_DOWN):
+            step = TILT_STEP_DEG if action == Action.LOOK_UP else -TILT_STEP_DEG
+            self.set_tilt(self.tilt_deg + step)
+            return ActionResult(False, 0.0, 0.0, 0.0)
+        return execute(self._base, action, self.motion_config)
+
+    def set_twist(self, v_mps: float, omega_radps: float) -> tuple[float, float]:
+        """Command a body twist now (as ``/cmd_vel``); returns it after clamping to the limits.
+        It holds until the next command or for the timeout (0.5 s), then the base stops."""
+        return self._twist.command(v_mps, omega_radps, self.data.time)
+
+    def step(self, duration_s: float) -> bool:
+        """Advance ``duration_s`` (whole control periods) executing the last command; returns whether
+        the bumper was pressed. A press while driving forward stops the base (the bump reflex)."""
+        bumped = False
+        for _ in range(max(1, round(duration_s / robot.CONTROL_PERIOD_S))):
+            self._tick()
+            if self._sensors.hull_contact(self.data):
+                bumped = True
+                if self._twist.current[0] > 0 and any(self._sensors.bumper(self.data)):
+                    self._halt()
+        return bumped
+
+    # -- sensing -----------------------------------------------------------------------------------
+
+    def sensors(self) -> SensorReadings:
+        """Bumper, cliff, IR, IMU and wheel encoders now."""
+        return self._sensors.read(self.data)
+
+    def lidar_points(self) -> np.ndarray:
+        """The next MID-360 frame: (N, 4) float32 x, y, z (lidar frame, metres), intensity."""
+        return self._lidar.scan(self.data)
