@@ -1,0 +1,1 @@
+"""MCAP recording of robot runs with Foxglove schemas (``writer``) and a truncation-tolerant ``reader``."""
