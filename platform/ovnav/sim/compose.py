@@ -31,7 +31,8 @@ def _load_spec(path: Path) -> mujoco.MjSpec:
 
 
 def fit_camera(spec: mujoco.MjSpec, camera: CameraProfile) -> None:
-    """Put the robot camera at the profile's height and field of view; size the mast to carry it."""
+    """Put the robot camera at the profile's height and field of view (and make the offscreen buffer
+    large enough for its resolution); size the mast to carry it."""
     height_m = camera.mount_height_m
     if not 0.1 <= height_m <= 2.5:
         raise UserError(
@@ -42,6 +43,9 @@ def fit_camera(spec: mujoco.MjSpec, camera: CameraProfile) -> None:
     cam.pos = [robot.CAMERA_X_M, 0.0, height_m]
     cam.fovy = camera.vfov_deg
     cam.resolution = [camera.width_px, camera.height_px]
+    offscreen = spec.visual.global_
+    offscreen.offwidth = max(offscreen.offwidth, camera.width_px)
+    offscreen.offheight = max(offscreen.offheight, camera.height_px)
     housing = spec.geom(robot.CAMERA_HOUSING)
     housing.pos = [robot.CAMERA_HOUSING_X_M, 0.0, height_m]
     mast_top_m = max(height_m - 0.02, robot.LIDAR_HEIGHT_M + 0.03)

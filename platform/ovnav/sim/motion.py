@@ -45,6 +45,8 @@ class MotionConfig:
     min_angular_speed_radps: float = 0.05
     distance_tolerance_m: float = 0.001
     angle_tolerance_deg: float = 0.1
+    lead_periods: float = 1.0
+    """The profile aims this many control periods ahead of the measured progress (actuation lag)."""
     heading_gain_per_s: float = 4.0
     """Yaw-rate correction per radian of heading error while driving forward."""
     stall_window_s: float = 0.5
@@ -73,6 +75,9 @@ class MotionBase(Protocol):
 
     def halt(self) -> None:
         """Stop at once (bump reflex)."""
+
+    def bumper_pressed(self) -> bool:
+        """Whether the front bumper is pressed now."""
 
     def now_s(self) -> float:
         """Robot time."""
@@ -115,6 +120,9 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
         base.halt()
         return ActionResult(False, 0.0, 0.0, 0.0)
     if action == Action.MOVE_FORWARD:
+        if base.bumper_pressed():
+            base.halt()
+            return ActionResult(True, 0.0, 0.0, base.now_s() - start_s)
         goal = config.forward_m
         tolerance, stall_progress = config.distance_tolerance_m, config.stall_progress_m
     elif action in (Action.TURN_LEFT, Action.TURN_RIGHT):
@@ -132,10 +140,13 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
 
     history = [0.0]
     blocked = False
-    for _ in range( round(config.max_duration_s / period_s)):
+    for _ in range(round(config.max_duration_s / period_s)):
         remaining = goal - history[-1]
         if abs(remaining) <= tolerance:
             break
+        # Aim one control period ahead: the command takes that long to act.
+        v_mps, omega_radps = base.odometry_speed()
+        remaining -= (v_mps if action == Action.MOVE_FORWARD else omega_radps) * period_s * config.lead_periods
         if action == Action.MOVE_FORWARD:
             heading_error = wrap_angle(yaw0 - base.odometry_pose()[2])
             command = (_forward_speed(remaining, config), config.heading_gain_per_s * heading_error)

@@ -67,6 +67,10 @@ class _Base:
     def halt(self) -> None:
         self._world._halt()
 
+    def bumper_pressed(self) -> bool:
+        world = self._world
+        return world._sensors.hull_contact(world.data) and any(world._sensors.bumper(world.data))
+
     def now_s(self) -> float:
         return float(self._world.data.time)
 
