@@ -3,7 +3,9 @@
 A ``Robot`` declares ``observation_features`` and ``action_features`` before it connects,
 ``connect()``/``disconnect()`` (also ``with robot:``), ``get_observation()`` returns a flat dict and
 ``send_action({"linear_mps", "angular_radps"})`` returns the twist actually sent after the safety
-layer (speed limits, hazard back-off, watchdog). Cameras and lidars have a blocking ``read()`` and a
+layer (speed limits, hazard back-off, watchdog). Beyond LeRobot: ``get_odometry()`` (the cheap part of
+the observation, for closed-loop motion), ``now_s()`` and ``advance(duration_s)`` (robot time, which
+the simulator runs only when asked). Cameras and lidars have a blocking ``read()`` and a
 non-blocking ``read_latest(max_age_s)``. Backends are picked by name from ``BACKENDS``, a plain dict
 of lazily imported classes.
 """
@@ -140,6 +142,8 @@ class Robot(ABC):
     """A mobile base with sensors. Subclasses fill the abstract methods; ``send_action`` goes through safety."""
 
     name: str = "robot"
+    guard: Any
+    """The ``ovnav.hal.safety.SafetyGuard`` every ``send_action`` goes through."""
 
     @property
     @abstractmethod
@@ -161,11 +165,24 @@ class Robot(ABC):
         """Stop the base (a zero twist is sent) and release every device; safe to call twice."""
 
     @abstractmethod
-    def get_observation(self) -> dict[str, Any]: ...
+    def get_observation(self) -> dict[str, Any]:
+        """Everything: ``get_odometry()`` plus camera (``rgb``, ``depth_m``) and ``lidar_points``."""
+
+    @abstractmethod
+    def get_odometry(self) -> dict[str, Any]:
+        """The cheap part of the observation (``ODOMETRY_FEATURES``), for closed-loop motion."""
 
     @abstractmethod
     def send_action(self, action: dict[str, float]) -> dict[str, float]:
         """Send a twist; returns the twist actually sent (after limits, hazard back-off, watchdog)."""
+
+    def now_s(self) -> float:
+        """Robot time: monotonic seconds on hardware, physics time in sim, log time in replay."""
+        return time.monotonic()
+
+    def advance(self, duration_s: float) -> None:
+        """Let ``duration_s`` of robot time pass (sleep on hardware, physics in sim)."""
+        time.sleep(max(0.0, duration_s))
 
     def __enter__(self) -> "Robot":
         self.connect()

@@ -122,11 +122,11 @@ class RealRobot(Robot):
         self._publish(cmd)
         return cmd.as_action()
 
-    def get_observation(self) -> dict[str, Any]:
+    def get_odometry(self) -> dict[str, Any]:
         state = self.base.state()
         x, y, yaw = state.pose_xy_yaw
         kinds = {kind for kind, _ in state.hazards}
-        obs: dict[str, Any] = {
+        return {
             "odom.x_m": float(x), "odom.y_m": float(y), "odom.yaw_rad": float(yaw),
             "odom.linear_mps": float(state.velocity_mps_radps[0]),
             "odom.angular_radps": float(state.velocity_mps_radps[1]),
@@ -134,6 +134,9 @@ class RealRobot(Robot):
             "ir_intensity": state.ir_intensity, "battery_fraction": state.battery_fraction,
             "timestamp_s": time.monotonic(),
         }
+
+    def get_observation(self) -> dict[str, Any]:
+        obs = self.get_odometry()
         if self.camera is not None:
             try:
                 frame = self.camera.read_latest(max_age_s=0.2)
