@@ -103,7 +103,7 @@ class FrontierExplorer:
         start = grid.world_to_cell(*state.pose[:2])
         if not math.isfinite(state.goal_field.cell_value(*start)):
             start = state.goal_field.nearest_reachable_cell(*state.pose[:2]) or start
-        dist, _ = state.graph.distances_from(start)
+        dist, _ = state.planning_graph.distances_from(start)
         candidates = np.where(frontier & np.isfinite(dist), dist, np.inf)
         far = np.where(candidates >= c.min_target_m, candidates, np.inf)
         pick = far if np.isfinite(far).any() else candidates
@@ -111,7 +111,7 @@ class FrontierExplorer:
             self.target_cell, self.target_field = None, None
             return
         self.target_cell = tuple(int(v) for v in np.unravel_index(int(np.argmin(pick)), pick.shape))
-        self.target_field = DistanceField(grid, state.graph.distance_field([self.target_cell]))
+        self.target_field = DistanceField(grid, state.planning_graph.distance_field([self.target_cell]))
 
     def act(self, state: PrivilegedState) -> Action:
         if self.explored is None:
@@ -127,7 +127,7 @@ class FrontierExplorer:
             if action is not None:
                 return action
             self.mode = "goal"  # nothing left to explore: the goal's path
-        action = greedy_step(state.goal_field, state.grid, state.pose)
+        action = greedy_step(state.planning_field, state.grid, state.pose)
         return face_or_stop(state) if action == Action.STOP else action
 
     def _explore_step(self, state: PrivilegedState) -> Action | None:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from scipy import ndimage
 
 from ovnav.errors import UserError
 from ovnav.paths import SCENES_DIR
@@ -41,6 +42,8 @@ class GenerateConfig:
     seed: int = 0
     min_distance_m: float = 1.0
     max_distance_m: float = 30.0
+    min_start_clearance_m: float = 0.25
+    """Starts keep this much room (cell centre to the nearest blocked cell): not pressed to a wall."""
     camera: str = "ovon"
     viewpoints: ViewpointConfig | None = None
     """None: 1 m from the surface, seen from the camera profile's height and vertical FOV."""
@@ -54,6 +57,8 @@ class SceneTask:
     grid: OccupancyGrid
     graph: GridGraph
     reachable: np.ndarray
+    clearance_m: np.ndarray
+    """(H, W) metres from each cell centre to the nearest blocked cell centre."""
     goal_sets: dict[str, GoalSet] = field(default_factory=dict)
 
 
@@ -91,7 +96,8 @@ def scene_task(scene: str, camera: str = "ovon", config: ViewpointConfig | None 
     reachable = grid.largest_component()
     labels = label_model(model, str(scene))
     vp_config = viewpoint_config(camera, config)
-    task = SceneTask(scene, grid, graph, reachable)
+    clearance_m = ndimage.distance_transform_edt(grid.free) * grid.resolution_m
+    task = SceneTask(scene, grid, graph, reachable, clearance_m)
     by_category: dict[str, list[tuple[str, np.ndarray]]] = {}
     for inst in labels.instances:
         vps = instance_viewpoints(model, data, grid, inst, reachable, vp_config)
@@ -167,6 +173,7 @@ def generate(scenes: list[str], config: GenerateConfig) -> list[Episode]:
 def _sample_start(task: SceneTask, values_m: np.ndarray, config: GenerateConfig,
                   rng: np.random.Generator) -> tuple[tuple[float, float], float] | None:
     ok = task.reachable & (values_m >= config.min_distance_m) & (values_m <= config.max_distance_m)
+    ok &= task.clearance_m >= config.min_start_clearance_m
     rows, cols = np.nonzero(ok)
     if len(rows) == 0:
         return None

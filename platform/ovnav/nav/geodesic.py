@@ -35,9 +35,13 @@ def _shifted(mask: np.ndarray, d_row: int, d_col: int) -> np.ndarray:
 
 
 class GridGraph:
-    """The navigable cells of an ``(H, W)`` bool mask as a sparse undirected graph."""
+    """The navigable cells of an ``(H, W)`` bool mask as a sparse undirected graph.
 
-    def __init__(self, navigable: np.ndarray, resolution_m: float):
+    ``cell_cost`` (H, W) >= 1 optionally scales each edge by the mean cost of its two cells (a
+    planner's preference for clearance); without it distances are plain geodesic metres.
+    """
+
+    def __init__(self, navigable: np.ndarray, resolution_m: float, cell_cost: np.ndarray | None = None):
         self.navigable = np.asarray(navigable, bool)
         self.resolution_m = float(resolution_m)
         h, w = self.navigable.shape
@@ -53,7 +57,8 @@ class GridGraph:
             r, c = np.nonzero(ok)
             src.append(self.node_of[r, c])
             dst.append(self.node_of[r + d_row, c + d_col])
-            cost.append(np.full(len(r), step_cost * self.resolution_m))
+            scale = 1.0 if cell_cost is None else 0.5 * (cell_cost[r, c] + cell_cost[r + d_row, c + d_col])
+            cost.append(np.full(len(r), step_cost * self.resolution_m) * scale)
         n = len(rows)
         self.matrix = csr_matrix(
             (np.concatenate(cost), (np.concatenate(src), np.concatenate(dst))), shape=(n, n)
@@ -107,6 +112,18 @@ class GridGraph:
                 break
             path.append(tuple(int(v) for v in self.cells[prev]))
         return path[::-1]
+
+
+def clearance_cost(free: np.ndarray, resolution_m: float, robot_radius_m: float,
+                   comfortable_m: float = 0.3, max_extra: float = 3.0) -> np.ndarray:
+    """(H, W) float cell costs for a planner that keeps off obstacles: 1 where the cell centre is at
+    least ``comfortable_m`` from the nearest blocked cell, rising linearly to ``1 + max_extra`` at
+    ``robot_radius_m``."""
+    from scipy import ndimage
+
+    clearance_m = ndimage.distance_transform_edt(free) * resolution_m
+    closeness = np.clip((comfortable_m - clearance_m) / (comfortable_m - robot_radius_m), 0.0, 1.0)
+    return 1.0 + max_extra * closeness
 
 
 def descend(values_m: np.ndarray, cell: tuple[int, int], max_cells: int = 100_000) -> list[tuple[int, int]]:

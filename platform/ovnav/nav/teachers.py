@@ -6,7 +6,8 @@ Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Act
 ``build_teacher(name, seed)`` makes one. The environment hands out the state with
 ``ObjectNavEnv.privileged_state()``.
 
-Both planners move greedily on a geodesic distance field: of the 12 headings reachable by 30 deg
+Both planners move greedily on a distance field of the clearance-weighted grid (paths keep off
+walls where there is room, so the physical robot does not scrape them): of the 12 headings reachable by 30 deg
 turns, they pick the one whose 0.25 m forward move (through navigable cells only) ends lowest on the
 field, keep the current heading when it is nearly as good (no dithering), and turn the short way
 towards the chosen heading. Turns add no path length, so paths stay close to the geodesic.
@@ -41,6 +42,11 @@ class PrivilegedState:
     """The scene's ``OccupancyGrid``."""
     graph: GridGraph
     goal_field: DistanceField
+    """Geodesic metres to the nearest viewpoint (what the reward and metrics use)."""
+    planning_graph: GridGraph
+    """The graph with clearance costs (``geodesic.clearance_cost``): keeps planned paths off walls."""
+    planning_field: DistanceField
+    """The goal field on ``planning_graph``."""
     episode: Episode
     viewpoints_xy_m: np.ndarray
     """(N, 2) every goal viewpoint."""
@@ -104,6 +110,8 @@ def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float
 def face_or_stop(state: PrivilegedState) -> Action:
     """At the goal: turn to face the nearest goal instance (within half a turn step), then STOP."""
     x, y, yaw = state.pose
+    if len(state.instance_xy_m) == 0:
+        return Action.STOP
     d = state.instance_xy_m - np.array([x, y])
     nearest = d[int(np.argmin((d * d).sum(axis=1)))]
     target = math.atan2(nearest[1], nearest[0])
@@ -118,7 +126,8 @@ def nearest_viewpoint_m(state: PrivilegedState) -> float:
 
 
 class ShortestPathTeacher:
-    """Follows the goal's geodesic field to the nearest viewpoint, faces the object, STOPs."""
+    """Follows the goal's (clearance-weighted) shortest path to the nearest viewpoint, faces the
+    object, STOPs."""
 
     name = "shortest-path"
 
@@ -131,7 +140,7 @@ class ShortestPathTeacher:
     def act(self, state: PrivilegedState) -> Action:
         if nearest_viewpoint_m(state) <= ARRIVED_M:
             return face_or_stop(state)
-        action = greedy_step(state.goal_field, state.grid, state.pose)
+        action = greedy_step(state.planning_field, state.grid, state.pose)
         return face_or_stop(state) if action == Action.STOP else action
 
 

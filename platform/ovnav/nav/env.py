@@ -1,0 +1,289 @@
+"""The open-vocabulary ObjectNav environment (Gymnasium API) on the MuJoCo Create 3 world.
+
+    env = ObjectNavEnv(EnvConfig(episodes="scenes/episodes/val_unseen.json.gz", teacher="expert"))
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(Action.MOVE_FORWARD)
+
+Observation (dict): ``rgb`` (H, W, 3) uint8 of the camera profile; ``goal_mask`` (H, W) uint8 0/1, the
+union of every instance of the goal category from the segmentation pass; ``goal_embedding`` (D,)
+float32 (the text encoder's embedding of the goal text, computed once per distinct text);
+``prev_action`` int (0 at episode start, else action + 1); ``goal_text`` str.
+
+Info: ``episode_id``, ``scene``, ``goal_text``, ``step``, ``distance_to_goal_m`` (geodesic to the nearest
+viewpoint), ``success``, ``spl``, ``collisions`` (blocked forward moves so far), ``collided`` (this
+step), ``path_m``, ``reward_terms`` and, when a teacher is configured, ``teacher_action`` (what it
+would do in the state just observed, for DAgger labels).
+
+One step: the action runs closed-loop in the physics (``World.execute``), then one render with the
+RGB and segmentation passes only (no depth), then the O(1) distance lookup and the reward. STOP
+ends the episode (terminated); after ``max_steps`` steps it is truncated. Each goal set's distance
+field is computed once (first episode that uses it) and cached; a scene's world, renderer and grid
+are built when an episode first needs that scene.
+"""
+
+import math
+import string
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from ovnav.nav import metrics
+from ovnav.nav.episodes import Episode, load
+from ovnav.nav.generate import compile_scene, scene_grid
+from ovnav.nav.geodesic import DistanceField, GridGraph, cells_of_points, clearance_cost
+from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
+from ovnav.nav.teachers import PrivilegedState, Teacher, build_teacher
+from ovnav.scenes.labels import label_model
+from ovnav.scenes.library import resolve_scene
+from ovnav.scenes.vocabulary import category_id
+from ovnav.sim.actions import NAV_ACTIONS, Action, prev_action_token
+from ovnav.sim.camera import CameraProfile, profile
+
+GOAL_TEXT_CHARSET = string.ascii_letters + string.digits + " -'_,."
+GOAL_TEXT_MAX_CHARS = 96
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    episodes: str
+    """Path of an episode file (``platform episodes generate``)."""
+    camera: str = "ovon"
+    image_size_px: tuple[int, int] | None = None
+    """(width, height) to render at instead of the profile's (same FOV); the reward's mask area is
+    rescaled to 640 x 360 either way."""
+    max_steps: int = metrics.MAX_EPISODE_STEPS
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    text_encoder: str = "minilm"
+    teacher: str | None = None
+    """``expert``, ``shortest-path``, ``random`` or None: puts ``teacher_action`` into every info."""
+    look_actions: bool = False
+    """Also offer LOOK_UP / LOOK_DOWN (action space of 6 instead of 4)."""
+    episode_order: str = "random"
+    """``random`` (drawn with the env's seeded generator) or ``sequential`` (file order, cycling)."""
+
+
+def embed_goal_texts(texts: list[str], encoder_name: str) -> dict[str, np.ndarray]:
+    """Text -> (D,) float32 embedding, each distinct text encoded once."""
+    from ovnav.policy.text_encoder import build_text_encoder
+
+    unique = sorted(set(texts))
+    vectors = build_text_encoder(encoder_name).encode(unique)
+    return {t: np.asarray(v, np.float32) for t, v in zip(unique, vectors)}
+
+
+@dataclass
+class _Scene:
+    """A loaded scene: the world with the robot, its renderer and the geodesic grid."""
+
+    name: str
+    world: object
+    renderer: object
+    grid: object
+    graph: object
+    planning_graph: object
+    """The grid graph with clearance costs that teachers plan on."""
+    instance_xy_m: dict[str, np.ndarray]
+
+
+class ObjectNavEnv(gym.Env):
+    """Object-goal navigation episodes from a file, in the MuJoCo world (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, config: EnvConfig, episodes: list[Episode] | None = None,
+                 goal_embeddings: dict[str, np.ndarray] | None = None, world_seed: int = 0):
+        self.config = config
+        self.episodes = episodes if episodes is not None else load(config.episodes)
+        if not self.episodes:
+            raise ValueError(f"{config.episodes}: no episodes")
+        cam = profile(config.camera)
+        if config.image_size_px is not None:
+            cam = cam.with_resolution(*config.image_size_px)
+        self.camera: CameraProfile = cam
+        self.goal_embeddings = goal_embeddings or embed_goal_texts(
+            [e.goal_text for e in self.episodes], config.text_encoder)
+        dim = len(next(iter(self.goal_embeddings.values())))
+        h, w = cam.height_px, cam.width_px
+        self.observation_space = gym.spaces.Dict({
+            "rgb": gym.spaces.Box(0, 255, (h, w, 3), np.uint8),
+            "goal_mask": gym.spaces.Box(0, 1, (h, w), np.uint8),
+            "goal_embedding": gym.spaces.Box(-1.0, 1.0, (dim,), np.float32),
+            "prev_action": gym.spaces.Discrete(7),
+            "goal_text": gym.spaces.Text(GOAL_TEXT_MAX_CHARS, min_length=1, charset=GOAL_TEXT_CHARSET),
+        })
+        self.action_space = gym.spaces.Discrete(6 if config.look_actions else len(NAV_ACTIONS))
+        self.render_mode = "rgb_array"
+        self.world_seed = world_seed
+        self.teacher: Teacher | None = build_teacher(config.teacher, world_seed) if config.teacher else None
+        self._scene: _Scene | None = None
+        self._fields: dict[str, tuple[DistanceField, DistanceField]] = {}
+        self._tracker = RewardTracker(config.reward)
+        self._next_index = 0
+        self.episode: Episode | None = None
+        self.trajectory_xy_m: list[tuple[float, float]] = []
+        self._last_rgb: np.ndarray | None = None
+
+    # -- scenes and goals -------------------------------------------------------------------------
+    def _load_scene(self, name: str) -> _Scene:
+        from ovnav.sim.renderer import CameraRenderer
+        from ovnav.sim.world import World
+
+        if self._scene is not None and self._scene.name == name:
+            return self._scene
+        self._close_scene()
+        world = World(resolve_scene(name), camera=self.camera, seed=self.world_seed)
+        renderer = CameraRenderer(world.model, world.camera_name, self.camera.width_px, self.camera.height_px,
+                                  world.labels, depth=False, segmentation=True)
+        grid, graph = scene_grid(name)
+        model, data = compile_scene(name)
+        labels = label_model(model, name)
+        centres = {inst.name: data.geom_xpos[list(inst.geom_ids), :2].mean(axis=0) for inst in labels.instances}
+        planning = GridGraph(grid.navigable, grid.resolution_m,
+                             clearance_cost(grid.free, grid.resolution_m, grid.robot_radius_m))
+        self._scene = _Scene(name, world, renderer, grid, graph, planning, centres)
+        return self._scene
+
+    def _fields_of(self, episode: Episode) -> tuple[DistanceField, DistanceField]:
+        """(geodesic field, teachers' planning field) of the episode's goal set, computed once."""
+        key = episode.goal_set.key
+        if key not in self._fields:
+            scene = self._scene
+            cells = cells_of_points(scene.grid, episode.goal_set.all_viewpoints_xy_m())
+            self._fields[key] = (DistanceField(scene.grid, scene.graph.distance_field(cells)),
+                                 DistanceField(scene.grid, scene.planning_graph.distance_field(cells)))
+        return self._fields[key]
+
+    def _choose(self, options: dict | None) -> Episode:
+        options = options or {}
+        if "episode_id" in options:
+            matches = [e for e in self.episodes if e.episode_id == options["episode_id"]]
+            if not matches:
+                raise KeyError(f"no episode {options['episode_id']!r} in {self.config.episodes}")
+            return matches[0]
+        if "episode_index" in options:
+            return self.episodes[int(options["episode_index"]) % len(self.episodes)]
+        if self.config.episode_order == "sequential":
+            episode = self.episodes[self._next_index % len(self.episodes)]
+            self._next_index += 1
+            return episode
+        return self.episodes[int(self.np_random.integers(len(self.episodes)))]
+
+    # -- Gymnasium API ----------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        episode = self._choose(options)
+        scene = self._load_scene(episode.scene)
+        self.episode = episode
+        self._goal_field, self._planning_field = self._fields_of(episode)
+        self._viewpoints = episode.goal_set.all_viewpoints_xy_m()
+        names = [n for n in episode.goal_instances if n in scene.instance_xy_m]
+        self._instance_xy = np.array([scene.instance_xy_m[n] for n in names]).reshape(-1, 2)
+        self._category_id = category_id(episode.goal_category)
+        scene.world.reset(episode.start_xy_m[0], episode.start_xy_m[1], episode.start_yaw_rad)
+        self._steps, self._collisions, self._path_m = 0, 0, 0.0
+        self._done, self._success = False, False
+        x, y, _ = scene.world.pose()
+        self.trajectory_xy_m = [(x, y)]
+        obs, area = self._observe(None)
+        self._distance_m = self._goal_field.at(x, y)
+        self._tracker.reset(self._distance_m, area)
+        if self.teacher is not None:
+            self.teacher.reset(self.privileged_state())
+        return obs, self._info(None)
+
+    def step(self, action):
+        if self.episode is None or self._done:
+            raise RuntimeError("step() called before reset() or after the episode ended; call reset()")
+        action = Action(int(action))
+        if not self.action_space.contains(int(action)):
+            raise ValueError(f"action {int(action)} is outside the action space {self.action_space}")
+        world = self._scene.world
+        x0, y0, _ = world.pose()
+        collided = False
+        if action != Action.STOP:
+            result = world.execute(action)
+            collided = bool(result.collided) and action == Action.MOVE_FORWARD
+        x, y, _ = world.pose()
+        self._steps += 1
+        self._collisions += int(collided)
+        self._path_m += math.hypot(x - x0, y - y0)
+        self.trajectory_xy_m.append((x, y))
+        stopped = action == Action.STOP
+        self._success = metrics.is_success(stopped, (x, y), self._viewpoints)
+        self._distance_m = self._goal_field.at(x, y)
+        obs, area = self._observe(action)
+        terms = self._tracker.step(self._distance_m, area, collided, self._success)
+        terminated = stopped
+        truncated = not stopped and self._steps >= self.config.max_steps
+        self._done = terminated or truncated
+        info = self._info(terms, collided)
+        return obs, float(terms.total), terminated, truncated, info
+
+    def render(self):
+        return self._last_rgb
+
+    def close(self):
+        self._close_scene()
+
+    # -- internals --------------------------------------------------------------------------------
+    def _observe(self, action: Action | None) -> tuple[dict, float]:
+        frame = self._scene.renderer.render(self._scene.world.data)
+        mask = (frame.category_id == self._category_id).astype(np.uint8)
+        self._last_rgb = frame.rgb
+        obs = {
+            "rgb": frame.rgb,
+            "goal_mask": mask,
+            "goal_embedding": self.goal_embeddings[self.episode.goal_text],
+            "prev_action": prev_action_token(action),
+            "goal_text": self.episode.goal_text,
+        }
+        return obs, mask_area_units(int(mask.sum()), *mask.shape, self.config.reward)
+
+    def _info(self, terms, collided: bool = False) -> dict:
+        ep = self.episode
+        info = {
+            "episode_id": ep.episode_id,
+            "scene": ep.scene,
+            "goal_text": ep.goal_text,
+            "category": ep.goal_set.category,
+            "step": self._steps,
+            "distance_to_goal_m": float(self._distance_m),
+            "success": bool(self._success),
+            "spl": metrics.spl(self._success, ep.geodesic_distance_m, self._path_m),
+            "collisions": self._collisions,
+            "collided": collided,
+            "path_m": self._path_m,
+            "geodesic_distance_m": ep.geodesic_distance_m,
+        }
+        if terms is not None:
+            info["reward_terms"] = {k: getattr(terms, k) for k in
+                                    ("slack", "collision", "success", "semantic_distance", "semantic_area")}
+        if self.teacher is not None and not self._done:
+            info["teacher_action"] = int(self.teacher.act(self.privileged_state()))
+        return info
+
+    def privileged_state(self) -> PrivilegedState:
+        """Ground truth for teachers: true pose, grid, goal field, viewpoints, instance centres."""
+        return PrivilegedState(
+            pose=tuple(float(v) for v in self._scene.world.pose()),
+            grid=self._scene.grid,
+            graph=self._scene.graph,
+            goal_field=self._goal_field,
+            planning_graph=self._scene.planning_graph,
+            planning_field=self._planning_field,
+            episode=self.episode,
+            viewpoints_xy_m=self._viewpoints,
+            instance_xy_m=self._instance_xy,
+            hfov_deg=self.camera.hfov_deg,
+            step=self._steps,
+        )
+
+    def _close_scene(self) -> None:
+        if self._scene is not None:
+            self._scene.renderer.close()
+            close = getattr(self._scene.world, "close", None)
+            if close is not None:
+                close()
+            self._scene = None
+            self._fields.clear()

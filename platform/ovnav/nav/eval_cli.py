@@ -1,0 +1,70 @@
+"""Evaluate a policy (a teacher or a checkpoint) on an episode file: SR, SPL, collisions.
+
+    platform eval --policy shortest-path --episodes eps.json.gz --n 50 --seeds 3 --json result.json
+
+Prints SR / SPL / collisions as mean +- std over seeds and a per-category table; ``--json`` writes
+those plus every episode's record; top-down trajectory pictures of the first ``--pictures`` episodes
+go next to it (``<json stem>_topdown/``) or into ``--pictures-dir``.
+"""
+
+import argparse
+from pathlib import Path
+
+from tqdm import tqdm
+
+from ovnav.console import to_json
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.env import EnvConfig
+from ovnav.nav.evaluate import evaluate, save_pictures
+from ovnav.nav.metrics import summarise
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--policy", required=True, help="expert, shortest-path, random or a checkpoint path")
+    parser.add_argument("--episodes", required=True, help="episode file (platform episodes generate)")
+    parser.add_argument("--n", type=int, default=None, help="evaluate the first N episodes (default: all)")
+    parser.add_argument("--seeds", type=int, default=1, help="number of seeds (0..K-1)")
+    parser.add_argument("--camera", default="ovon", help="camera profile")
+    parser.add_argument("--json", dest="json_out", default=None, help="write the full result here")
+    parser.add_argument("--pictures", type=int, default=4, help="top-down pictures of the first N episodes")
+    parser.add_argument("--pictures-dir", default=None, help="where the pictures go")
+    parser.add_argument("--max-steps", type=int, default=500)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def table(summary: dict) -> str:
+    lines = [
+        f"episodes {summary['episodes']} x seeds {len(summary['seeds'])}",
+        *(f"{k.upper():<10} {summary[k]['mean']:.3f} +- {summary[k]['std']:.3f}" for k in ("sr", "spl", "collisions")),
+        "",
+        f"{'category':<18} {'n':>4} {'SR':>6} {'SPL':>6} {'coll':>6}",
+    ]
+    for name, row in summary["per_category"].items():
+        lines.append(f"{name:<18} {row['episodes']:>4} {row['sr']:>6.3f} {row['spl']:>6.3f} {row['collisions']:>6.2f}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    episodes = episode_io.load(args.episodes)
+    if args.n is not None:
+        episodes = episodes[: args.n]
+    seeds = list(range(max(1, args.seeds)))
+    config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps)
+    with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
+              unit="ep") as bar:
+        result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update)
+    summary = summarise(result.results)
+    print(table(summary))
+    if args.json_out:
+        out = Path(args.json_out)
+        pictures_dir = Path(args.pictures_dir) if args.pictures_dir else out.with_name(out.stem + "_topdown")
+        written = save_pictures(result, episodes, pictures_dir) if args.pictures else []
+        doc = {"policy": args.policy, "episodes_file": args.episodes, "camera": args.camera,
+               "summary": summary, "pictures": [str(p) for p in written],
+               "episodes": [r.to_dict() for r in result.results]}
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(out.name + ".tmp")
+        tmp.write_text(to_json(doc))
+        tmp.replace(out)
+        print(f"wrote {out}" + (f" and {len(written)} pictures in {pictures_dir}" if written else ""))
+    return 0

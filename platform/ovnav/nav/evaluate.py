@@ -1,0 +1,136 @@
+"""Evaluating a policy on an episode file: per-episode results, summaries and trajectory pictures.
+
+A policy is anything with ``reset()`` at episode start and ``act(obs, env) -> int``. Teachers become
+policies through ``TeacherPolicy`` (they read ``env.privileged_state()``); trained checkpoints through
+``load_policy`` (the policy package's checkpoint API, see ``CHECKPOINT_HOOK``). Episodes run grouped by
+scene (each scene is loaded once) and once per seed; the seed drives the policy's randomness and the
+env's generator (seed ``s``: episode ``i`` resets with ``seed = s * 1_000_003 + i``).
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Protocol
+
+import numpy as np
+
+from ovnav.errors import UserError
+from ovnav.nav.env import EnvConfig, ObjectNavEnv
+from ovnav.nav.episodes import Episode
+from ovnav.nav.metrics import EpisodeResult
+from ovnav.nav.teachers import TEACHERS, build_teacher
+
+CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
+"""``load_navigation_policy(path, seed) -> policy`` with ``reset()`` and ``act(obs, env) -> int``."""
+
+
+class Policy(Protocol):
+    def reset(self) -> None: ...
+
+    def act(self, obs: dict[str, Any], env: ObjectNavEnv) -> int: ...
+
+
+class TeacherPolicy:
+    """A privileged teacher driving the env."""
+
+    def __init__(self, name: str, seed: int):
+        self.teacher = build_teacher(name, seed)
+        self._fresh = True
+
+    def reset(self) -> None:
+        self._fresh = True
+
+    def act(self, obs: dict[str, Any], env: ObjectNavEnv) -> int:
+        state = env.privileged_state()
+        if self._fresh:
+            self.teacher.reset(state)
+            self._fresh = False
+        return int(self.teacher.act(state))
+
+
+def load_policy(spec: str, seed: int) -> Policy:
+    """A teacher name (``expert``, ``shortest-path``, ``random``) or a checkpoint path."""
+    if spec in TEACHERS:
+        return TeacherPolicy(spec, seed)
+    path = Path(spec)
+    if not path.exists():
+        raise UserError(f"--policy {spec!r} is neither a teacher ({', '.join(TEACHERS)}) nor an existing checkpoint")
+    module_name, func = CHECKPOINT_HOOK.split(":")
+    try:
+        module = __import__(module_name, fromlist=[func])
+    except ImportError as err:
+        raise UserError(f"evaluating checkpoints needs {module_name} ({err}); it is not installed in this "
+                        "checkout yet") from err
+    return getattr(module, func)(path, seed=seed)
+
+
+@dataclass
+class EvalRun:
+    results: list[EpisodeResult] = field(default_factory=list)
+    trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """episode id -> {"scene", "path_xy_m" (N, 2), "final_pose"} for the pictured episodes (seed 0)."""
+
+
+def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, index: int) -> EpisodeResult:
+    obs, info = env.reset(seed=seed * 1_000_003 + index, options={"episode_id": episode.episode_id})
+    policy.reset()
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, _, terminated, truncated, info = env.step(policy.act(obs, env))
+    return EpisodeResult(
+        episode_id=episode.episode_id, scene=episode.scene, category=episode.goal_set.category,
+        goal_text=episode.goal_text, success=bool(info["success"]), spl=float(info["spl"]),
+        collisions=int(info["collisions"]), steps=int(info["step"]), path_m=float(info["path_m"]),
+        geodesic_distance_m=episode.geodesic_distance_m, final_distance_m=float(info["distance_to_goal_m"]),
+        seed=seed, stopped=bool(terminated),
+    )
+
+
+def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds: list[int],
+             pictures: int = 0, progress: Callable[[], None] | None = None) -> EvalRun:
+    """Run every episode once per seed; keep the trajectories of the first ``pictures`` episodes."""
+    ordered = sorted(episodes, key=lambda e: e.scene)
+    run = EvalRun()
+    pictured = {e.episode_id for e in episodes[:pictures]}
+    env = ObjectNavEnv(config, episodes=ordered)
+    try:
+        for seed in seeds:
+            policy = load_policy(policy_spec, seed)
+            for index, episode in enumerate(ordered):
+                run.results.append(run_episode(env, policy, episode, seed, index))
+                if seed == seeds[0] and episode.episode_id in pictured:
+                    run.trajectories[episode.episode_id] = {
+                        "scene": episode.scene,
+                        "path_xy_m": np.array(env.trajectory_xy_m),
+                        "final_pose": env.privileged_state().pose,
+                    }
+                if progress is not None:
+                    progress()
+    finally:
+        env.close()
+    return run
+
+
+def save_pictures(run: EvalRun, episodes: list[Episode], out_dir: Path) -> list[Path]:
+    """One top-down PNG per pictured episode: grid, objects, path, final pose."""
+    import cv2
+
+    from ovnav.nav.generate import compile_scene, scene_grid
+    from ovnav.scenes.labels import label_model
+    from ovnav.scenes.topdown import draw_topdown
+
+    by_id = {e.episode_id: e for e in episodes}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for episode_id, traj in run.trajectories.items():
+        episode = by_id[episode_id]
+        model, data = compile_scene(episode.scene)
+        grid, _ = scene_grid(episode.scene)
+        picture = draw_topdown(grid, model, label_model(model, episode.scene), robot_xy_yaw=traj["final_pose"],
+                               path_xy=traj["path_xy_m"], data=data)
+        result = next(r for r in run.results if r.episode_id == episode_id)
+        text = f"{episode.goal_text}: {'success' if result.success else 'failure'} spl {result.spl:.2f}"
+        cv2.putText(picture, text, (5, 15), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
+        path = out_dir / f"{episode_id}.png"
+        cv2.imwrite(str(path), cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
+        written.append(path)
+    return written
