@@ -11,6 +11,10 @@ from dataclasses import dataclass
 from ovnav.sim import robot
 
 
+_TIME_EPS_S = 1e-9
+"""Times are sums of float periods: compare with this slack."""
+
+
 @dataclass(frozen=True)
 class TwistLimits:
     max_speed_mps: float = robot.MAX_SPEED_MPS
@@ -53,7 +57,7 @@ class TwistController:
 
     def stale(self, now_s: float) -> bool:
         """Whether the last command has timed out at ``now_s``."""
-        return now_s - self._command_time_s >= self.limits.timeout_s
+        return now_s - self._command_time_s >= self.limits.timeout_s - _TIME_EPS_S
 
     def update(self, now_s: float, dt_s: float) -> tuple[float, float]:
         """Advance by ``dt_s`` ending at ``now_s``; returns the twist ``(v_mps, omega_radps)`` to execute."""

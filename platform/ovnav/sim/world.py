@@ -30,9 +30,9 @@ from ovnav.sim.motion import ActionResult, MotionConfig, execute
 from ovnav.sim.odometry import OdometryNoise, WheelOdometry
 from ovnav.sim.sensors import RobotSensors, SensorReadings
 
-_SETTLE_S = 0.05
+_SETTLE_S = 0.2
 """Physics time after ``reset`` for the wheels and caster to settle on the floor."""
-_SPAWN_HEIGHT_M = 0.0005
+_SPAWN_HEIGHT_M = 0.0
 
 
 def _yaw_quat(yaw_rad: float) -> np.ndarray:

@@ -1,0 +1,111 @@
+"""Discrete actions on the simulated Create 3: accuracy on the shipped floor, blocked moves are
+collisions without sliding, STOP, camera tilt."""
+
+import math
+
+import mujoco
+import pytest
+
+from ovnav.sim import robot
+from ovnav.sim.actions import FORWARD_STEP_M, TILT_STEP_DEG, TURN_STEP_DEG, Action
+from ovnav.sim.odometry import wrap_angle
+from ovnav.sim.world import World
+
+WALL_SCENE = """<mujoco>
+  <worldbody>
+    <light pos="0 0 3"/>
+    <geom name="floor" type="plane" size="5 5 0.1"/>
+    <geom name="wall" type="box" size="0.05 3 0.5" pos="{x} 0 0.5"/>
+  </worldbody>
+</mujoco>"""
+
+
+def wall_world(tmp_path, face_x_m: float) -> World:
+    """A world with a wall whose face (toward the origin) is the plane x = face_x_m."""
+    path = tmp_path / "wall.xml"
+    path.write_text(WALL_SCENE.format(x=face_x_m + 0.05))
+    return World(path)
+
+
+def _moved(before, after) -> tuple[float, float]:
+    return math.hypot(after[0] - before[0], after[1] - before[1]), math.degrees(wrap_angle(after[2] - before[2]))
+
+
+def test_forward_and_turns_are_accurate_on_the_shipped_floor():
+    world = World()
+    for action in [Action.MOVE_FORWARD, Action.TURN_LEFT, Action.MOVE_FORWARD, Action.TURN_RIGHT,
+                   Action.TURN_RIGHT, Action.MOVE_FORWARD, Action.TURN_LEFT]:
+        before = world.pose()
+        result = world.execute(action)
+        distance_m, turn_deg = _moved(before, world.pose())
+        assert not result.collided
+        if action == Action.MOVE_FORWARD:
+            assert distance_m == pytest.approx(FORWARD_STEP_M, abs=0.01)
+            assert abs(turn_deg) < 1.0
+        else:
+            sign = 1 if action == Action.TURN_LEFT else -1
+            assert turn_deg == pytest.approx(sign * TURN_STEP_DEG, abs=1.0)
+            assert distance_m < 0.01
+        assert 0.3 < result.duration_s < 2.0
+        assert result.moved_m == pytest.approx(distance_m if action == Action.MOVE_FORWARD else 0, abs=0.005)
+
+
+def test_blocked_forward_is_a_collision_and_stops_at_the_wall(tmp_path):
+    world = wall_world(tmp_path, face_x_m=0.6)
+    results = [world.execute(Action.MOVE_FORWARD) for _ in range(3)]
+    assert [r.collided for r in results] == [False, True, True]
+    assert results[1].moved_m < 0.2
+    assert results[2].moved_m == pytest.approx(0.0, abs=0.002)
+    front_x = world.pose()[0] + robot.BODY_RADIUS_M
+    assert 0.59 < front_x <= 0.6 + 1e-3, "stops at the wall without pushing into it"
+
+
+def test_blocked_forward_does_not_slide_along_the_wall(tmp_path):
+    world = wall_world(tmp_path, face_x_m=0.6)
+    world.reset(0.0, 0.0, math.radians(45))
+    results = [world.execute(Action.MOVE_FORWARD) for _ in range(5)]
+    assert any(r.collided for r in results)
+    hit = next(i for i, r in enumerate(results) if r.collided)
+    x, y, yaw = world.pose()
+    assert all(r.collided for r in results[hit:])
+    along_heading_m = (x * math.cos(math.radians(45)) + y * math.sin(math.radians(45)))
+    sideways_m = -x * math.sin(math.radians(45)) + y * math.cos(math.radians(45))
+    assert abs(sideways_m) < 0.01, "no sliding along the wall"
+    assert along_heading_m < 0.25 * (hit + 1)
+    assert math.degrees(yaw) == pytest.approx(45, abs=2.0)
+
+
+def test_turning_next_to_a_wall_works(tmp_path):
+    world = wall_world(tmp_path, face_x_m=0.6)
+    world.reset(0.6 - robot.BODY_RADIUS_M - 0.01, 0.0, 0.0)
+    before = world.pose()
+    result = world.execute(Action.TURN_LEFT)
+    assert not result.collided
+    assert _moved(before, world.pose())[1] == pytest.approx(TURN_STEP_DEG, abs=1.0)
+
+
+def test_stop_and_tilt_do_not_move_the_base():
+    world = World()
+    before = world.pose()
+    assert world.execute(Action.STOP).duration_s == 0.0
+    assert world.execute(Action.LOOK_UP).collided is False
+    assert world.tilt_deg == pytest.approx(TILT_STEP_DEG)
+    world.execute(Action.LOOK_DOWN)
+    world.execute(Action.LOOK_DOWN)
+    assert world.tilt_deg == pytest.approx(-TILT_STEP_DEG)
+    for _ in range(4):
+        world.execute(Action.LOOK_DOWN)
+    assert world.tilt_deg == pytest.approx(-robot.TILT_LIMIT_DEG)
+    assert world.pose() == pytest.approx(before, abs=1e-6)
+
+
+def test_tilt_turns_the_camera_view_up():
+    world = World()
+    cam = world.model.camera(world.camera_name).id
+    view = lambda: -world.data.cam_xmat[cam].reshape(3, 3)[:, 2]  # noqa: E731 (the camera looks along -z)
+    mujoco.mj_forward(world.model, world.data)
+    assert view() == pytest.approx([1, 0, 0], abs=2e-3)  # the base rests 0.03 deg nose down
+    world.execute(Action.LOOK_UP)
+    mujoco.mj_forward(world.model, world.data)
+    pitch = math.degrees(math.asin(view()[2]))
+    assert pitch == pytest.approx(TILT_STEP_DEG, abs=0.1)
