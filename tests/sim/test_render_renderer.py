@@ -16,14 +16,23 @@ WIDTH_PX, HEIGHT_PX, FOVY_DEG = 160, 120, 60.0
 WALL_X_M, WALL_HALF_THICKNESS_M = 4.0, 0.05
 CHAIR_CENTRE_M, CHAIR_HALF_M = np.array([2.0, 0.4, 1.1]), np.array([0.2, 0.25, 0.3])
 HIDDEN_GEOMS = 300
-"""Spheres behind the wall, declared first, so the labelled geoms' scene indices exceed 255."""
+"""Spheres behind the wall, declared first; labelled as boxes, they push the instance ids past 255."""
+
+
+def _scene_xml(label_hidden: bool) -> str:
+    spheres = []
+    for i in range(HIDDEN_GEOMS):
+        name = f'name="obj:box:{i}" ' if label_hidden else ""
+        spheres.append(f'<geom {name}type="sphere" size=".02" pos="{WALL_X_M + 1} {0.01 * i} 1"/>')
+    return SCENE_XML.replace("<!--hidden-->", "".join(spheres))
+
 
 SCENE_XML = f"""
 <mujoco>
   <visual><quality shadowsize="2048" offsamples="4"/></visual>
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1" castshadow="true"/>
-    {"".join(f'<geom type="sphere" size=".02" pos="{WALL_X_M + 1} {0.01 * i} 1"/>' for i in range(HIDDEN_GEOMS))}
+    <!--hidden-->
     <geom name="floor" type="plane" size="10 10 .1" rgba=".5 .5 .5 1"/>
     <geom name="wall" type="box" pos="{WALL_X_M} 0 3" size="{WALL_HALF_THICKNESS_M} 5 3" rgba=".9 .9 .8 1"/>
     <body name="obj:chair:0" pos="{' '.join(map(str, CHAIR_CENTRE_M))}">
@@ -39,9 +48,9 @@ SCENE_XML = f"""
 """
 
 
-@pytest.fixture(scope="module")
-def scene():
-    model = mujoco.MjModel.from_xml_string(SCENE_XML)
+@pytest.fixture(scope="module", params=[False, True], ids=["ids_in_red_byte", "wide_ids"])
+def scene(request):
+    model = mujoco.MjModel.from_xml_string(_scene_xml(label_hidden=request.param))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     return model, data, label_model(model, "test scene")
@@ -107,6 +116,7 @@ def test_unlabelled_and_robot_pixels_are_zero(frame):
     centre = (HEIGHT_PX // 2 + 20, WIDTH_PX // 2)  # where the unlabelled 'robot_base' sphere projects
     assert frame.depth_m[centre] < 1.0
     assert frame.category_id[centre] == 0 and frame.instance_id[centre] == 0
+    # Only the chair and the sofa are in view: the labelled boxes behind the wall stay hidden.
     assert set(np.unique(frame.category_id)) == {0, category_id(by_key("chair")), category_id(by_key("sofa"))}
 
 

@@ -3,14 +3,17 @@
 One ``render(data)`` draws at most two passes into a private GL context:
 
 1. the normal pass, read back as RGB;
-2. MuJoCo's segmentation pass (every geom in a flat colour encoding its index in the scene), read
-   back with its depth buffer: the colours map through per-frame lookup tables (scene geom ->
-   model geom -> ``SceneLabels``) to instance and category ids, the depth buffer (reversed Z)
-   converts to metres. Pixels of unlabelled geoms (walls, floor, the robot) and of the background
-   are 0; background depth is the far clipping distance.
+2. MuJoCo's segmentation pass, read back with its depth buffer. That pass draws every geom of the
+   abstract scene flat in the colour ``segid + 1`` (little-endian RGB); before drawing, the renderer
+   sets each geom's ``segid`` so that the colour IS its instance id, and the reserved colour
+   ``UNLABELLED_NARROW`` (255) or ``UNLABELLED_WIDE`` (2**24 - 1) for unlabelled geoms. (A negative
+   segid would hide the geom, and occluders must stay.) The background stays 0. While there are
+   fewer than 255 instances the red byte alone holds the id, and instance and category ids come from
+   256-entry table lookups (``cv2.LUT``); otherwise from a numpy gather. The depth buffer
+   (reversed Z) converts to metres; background depth is the far clipping distance.
 
 The renderer adds little to the bare GL work (one ``mjv_updateScene`` shared by the passes, buffers
-read once and reused, ids decoded with two table lookups); ``platform bench render`` measures it
+read once and reused, ids decoded with byte-table lookups); ``platform bench render`` measures it
 against a bare ``mujoco.Renderer`` loop. Shadows and multisampling are off unless asked for: on a
 software rasteriser they cost about 17x.
 
@@ -21,6 +24,7 @@ software rasteriser they cost about 17x.
 
 from dataclasses import dataclass
 
+import cv2
 import mujoco
 import numpy as np
 
@@ -34,6 +38,10 @@ DEFAULT_MULTISAMPLES = 4
 MAX_SCENE_GEOMS = 10000
 """Capacity of the abstract scene, as in ``mujoco.Renderer``."""
 _OBJ_GEOM = int(mujoco.mjtObj.mjOBJ_GEOM)
+UNLABELLED_NARROW = 255
+"""Segmentation colour of unlabelled geoms while instance ids fit in the red byte (1..254)."""
+UNLABELLED_WIDE = 2**24 - 1
+"""Segmentation colour (white) of unlabelled geoms in scenes with 255 or more instances."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,9 +115,16 @@ class CameraRenderer:
         self._rgb_buffer = np.empty((*shape, 3), np.uint8)
         self._seg_buffer = np.empty((*shape, 3), np.uint8) if segmentation else None
         self._depth_buffer = np.empty(shape, np.float32) if depth else None
-        self._seg_index = np.empty(shape, np.int32)
-        self._lut_instance = np.zeros(MAX_SCENE_GEOMS + 1, np.int32)
-        self._lut_category = np.zeros(MAX_SCENE_GEOMS + 1, np.int32)
+        self._wide_ids = len(labels.instances) >= UNLABELLED_NARROW
+        self._unlabelled = UNLABELLED_WIDE if self._wide_ids else UNLABELLED_NARROW
+        self._segid_unlabelled = self._unlabelled - 1
+        self._segid_of_geom = [int(i) - 1 if i > 0 else self._segid_unlabelled for i in labels.geom_instance]
+        # Colour (= instance id) -> category id; 0 (background) and the unlabelled colour map to 0.
+        instance_category = [0] + [category_id(i.category) for i in labels.instances]
+        self._instance_category = np.zeros(max(256, len(instance_category)), np.int32)
+        self._instance_category[: len(instance_category)] = instance_category
+        self._byte_instance = np.arange(256, dtype=np.int32)
+        self._byte_instance[UNLABELLED_NARROW] = 0
 
     def _make_contexts(self, shadows: bool, multisample: bool) -> None:
         """Create the GL and MuJoCo render contexts with the requested quality, then restore the model."""
@@ -163,6 +178,8 @@ class CameraRenderer:
         if not (self._with_depth or self._with_segmentation):
             return Frame(rgb, None, None, None)
 
+        if self._with_segmentation:
+            self._colour_geoms_by_instance()
         flags = self._scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
         try:
@@ -178,31 +195,26 @@ class CameraRenderer:
             np.divide(self._depth_d, depth_m, out=depth_m)
         instance_id = category_id_ = None
         if self._with_segmentation:
-            index = self._decode_segment_index()
-            instance_id = np.take(self._lut_instance, index)
-            category_id_ = np.take(self._lut_category, index)
+            instance_id, category_id_ = self._decode_ids()
         return Frame(rgb, depth_m, instance_id, category_id_)
 
-    def _decode_segment_index(self) -> np.ndarray:
-        """(H, W) int32 view, top row first: 1 + scene geom index per pixel, 0 for background.
+    def _colour_geoms_by_instance(self) -> None:
+        """Set each scene geom's segmentation id so that its colour is its instance id (or unlabelled)."""
+        segid_of_geom, unlabelled = self._segid_of_geom, self._segid_unlabelled
+        for geom in self._scene.geoms[: self._scene.ngeom]:
+            geom.segid = segid_of_geom[geom.objid] if geom.objtype == _OBJ_GEOM else unlabelled
 
-        Also fills the lookup tables from scene geom index to instance and category id.
-        """
-        ngeom = self._scene.ngeom
-        self._lut_instance[: ngeom + 1] = 0
-        self._lut_category[: ngeom + 1] = 0
-        for geom in self._scene.geoms[:ngeom]:
-            if geom.objtype == _OBJ_GEOM and geom.segid >= 0:
-                self._lut_instance[geom.segid + 1] = self._labels.geom_instance[geom.objid]
-                self._lut_category[geom.segid + 1] = self._labels.geom_category[geom.objid]
-
-        index, seg = self._seg_index, self._seg_buffer
-        np.copyto(index, seg[..., 0])
-        if ngeom >= 255:  # colour = segid + 1 in little-endian RGB
-            index |= seg[..., 1].astype(np.int32) << 8
-        if ngeom >= 65535:
-            index |= seg[..., 2].astype(np.int32) << 16
-        return index[::-1]
+    def _decode_ids(self) -> tuple[np.ndarray, np.ndarray]:
+        """(instance id, category id) images, each (H, W) int32, top row first, from the segmentation colours."""
+        seg = self._seg_buffer
+        if not self._wide_ids:  # ids < 255 live in the red byte alone
+            red = cv2.flip(cv2.extractChannel(seg, 0), 0)
+            return cv2.LUT(red, self._byte_instance), cv2.LUT(red, self._instance_category[:256])
+        instance_id = seg[::-1, :, 0].astype(np.int32)
+        instance_id |= seg[::-1, :, 1].astype(np.int32) << 8
+        instance_id |= seg[::-1, :, 2].astype(np.int32) << 16
+        instance_id[instance_id == UNLABELLED_WIDE] = 0
+        return instance_id, np.take(self._instance_category, instance_id)
 
     def close(self) -> None:
         """Free the GL resources; safe to call twice."""
