@@ -7,8 +7,8 @@ other processes hits them alike:
 - ``ours``: ``CameraRenderer.render`` (RGB + instance and category ids; depth off);
 - ``raw``: the bare ``mujoco.Renderer`` loop doing the same passes (``update_scene``, ``render``,
   segmentation ``render``); ``ratio`` = ours / raw (target >= 0.85);
-- ``gl_floor``: the two GL passes and read-backs alone (no id decoding, no image flip), a floor no
-  Python renderer can beat; ``ratio_to_gl_floor`` = ours / gl_floor.
+- ``gl_floor``: the scene update, the two GL passes and their read-backs alone (no id decoding,
+  no image flip): the GL work every renderer pays; ``ratio_to_gl_floor`` = ours / gl_floor.
 
 Then --processes workers (spawned, each with its own GL context) run ``ours`` at once:
 ``scaling`` = their total frames/s / (N x the one-process frames/s) (target >= 0.9 on N free cores).
@@ -37,10 +37,13 @@ WARMUP_FRAMES = 5
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene", default="studio", help="shipped scene name or MJCF path")
-    parser.add_argument("--resolutions", default=DEFAULT_RESOLUTIONS, help="image sizes WIDTHxHEIGHT, comma-separated")
-    parser.add_argument("--processes", type=int, default=os.cpu_count() or 1, help="worker processes for the scaling run")
+    parser.add_argument("--resolutions", default=DEFAULT_RESOLUTIONS,
+                        help="image sizes WIDTHxHEIGHT, comma-separated")
+    parser.add_argument("--processes", type=int, default=os.cpu_count() or 1,
+                        help="worker processes for the scaling run")
     parser.add_argument("--seconds", type=float, default=3.0, help="measuring time per loop and resolution, seconds")
-    parser.add_argument("--steps-per-frame", type=int, default=4, help="physics steps per frame (4 = one 20 ms control period)")
+    parser.add_argument("--steps-per-frame", type=int, default=4,
+                        help="physics steps per frame (4 = one 20 ms control period)")
     parser.add_argument("--raster-threads", default="0",
                         help="LP_NUM_THREADS for Mesa llvmpipe in every process ('0' = in the rendering thread, "
                         "'auto' = as the environment has it; Mesa's default is one per core)")
@@ -66,18 +69,23 @@ class _Setup:
         model = self.world.model
         self.steps_per_frame = steps_per_frame
         self.ours = CameraRenderer(model, self.world.camera_name, width_px, height_px, self.world.labels, depth=False)
-        # The bare renderer gets the same quality settings ours uses (shadows and MSAA off).
-        saved = (model.vis.quality.shadowsize, model.vis.quality.offsamples)
-        model.vis.quality.shadowsize = model.vis.quality.offsamples = 0
+        # The bare renderer gets the settings ours uses: shadows and MSAA off, a framebuffer that fits.
+        quality, global_ = model.vis.quality, model.vis.global_
+        saved = (quality.shadowsize, quality.offsamples, global_.offwidth, global_.offheight)
+        quality.shadowsize = quality.offsamples = 0
+        global_.offwidth, global_.offheight = max(saved[2], width_px), max(saved[3], height_px)
         try:
             self.raw = mujoco.Renderer(model, height_px, width_px)
+        except BaseException:
+            self.ours.close()
+            raise
         finally:
-            model.vis.quality.shadowsize, model.vis.quality.offsamples = saved
+            quality.shadowsize, quality.offsamples, global_.offwidth, global_.offheight = saved
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._camera.fixedcamid = model.camera(self.world.camera_name).id
-        self._rgb = mujoco.MjrRect(0, 0, width_px, height_px)
-        self._buffer = (np.empty((height_px, width_px, 3), np.uint8), np.empty((height_px, width_px, 3), np.uint8))
+        self._rect = mujoco.MjrRect(0, 0, width_px, height_px)
+        self._buffers = (np.empty((height_px, width_px, 3), np.uint8), np.empty((height_px, width_px, 3), np.uint8))
         self.loops = {"ours": self._ours_frame, "raw": self._raw_frame, "gl_floor": self._floor_frame}
 
     def _physics(self) -> None:
@@ -104,12 +112,12 @@ class _Setup:
         scene, context = self.raw.scene, self.raw._mjr_context  # the bare renderer's own GL objects
         self.raw.update_scene(self.world.data, self._camera)
         self.raw._gl_context.make_current()
-        mujoco.mjr_render(self._rgb, scene, context)
-        mujoco.mjr_readPixels(self._buffer[0], None, self._rgb, context)
+        mujoco.mjr_render(self._rect, scene, context)
+        mujoco.mjr_readPixels(self._buffers[0], None, self._rect, context)
         scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
-        mujoco.mjr_render(self._rgb, scene, context)
+        mujoco.mjr_render(self._rect, scene, context)
         scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
-        mujoco.mjr_readPixels(self._buffer[1], None, self._rgb, context)
+        mujoco.mjr_readPixels(self._buffers[1], None, self._rect, context)
 
     def warm_up(self, names=None) -> None:
         for name in names or self.loops:

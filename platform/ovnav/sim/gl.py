@@ -60,7 +60,9 @@ def _options() -> str:
 
 
 def _fail(message: str) -> UserError:
-    return UserError(f"{message}; offscreen rendering backends: {_options()}. Choose one with --gl NAME or MUJOCO_GL=NAME")
+    return UserError(
+        f"{message}; offscreen rendering backends: {_options()}. Choose one with --gl NAME or MUJOCO_GL=NAME"
+    )
 
 
 def _requested(name: str | None) -> str:

@@ -26,15 +26,18 @@ MIN_VIEW_DISTANCE_M = 1.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scene", required=True, help="shipped scene name (see 'platform scenes list') or MJCF path")
+    parser.add_argument("--scene", required=True,
+                        help="shipped scene name (see 'platform scenes list') or MJCF path")
     parser.add_argument("--camera", choices=sorted(PROFILES), default="ovon", help="camera profile")
-    parser.add_argument("--pose", help="robot pose 'x_m,y_m,yaw_deg' in world coordinates; write --pose=-1,2,90 when x is negative "
-                        "(default: the most open navigable spot, facing the nearest object)")
+    parser.add_argument("--pose", help="robot pose 'x_m,y_m,yaw_deg' in world coordinates; write --pose=-1,2,90 "
+                        "when x is negative (default: the most open navigable spot, facing the nearest object)")
     parser.add_argument("--width", type=int, help="image width in pixels (default: the profile's; keeps its HFOV)")
     parser.add_argument("--height", type=int, help="image height in pixels (default: the profile's)")
     parser.add_argument("--gl", choices=("egl", "osmesa"), help="offscreen backend (default: MUJOCO_GL, else egl)")
-    parser.add_argument("--shadows", action="store_true", help="render shadows and 4x multisampling (17x slower on a CPU)")
-    parser.add_argument("--topdown", action="store_true", help="also write topdown.png, the occupancy grid with objects and robot")
+    parser.add_argument("--shadows", action="store_true",
+                        help="render shadows and 4x multisampling (17x slower on a CPU)")
+    parser.add_argument("--topdown", action="store_true",
+                        help="also write topdown.png, the occupancy grid with objects and robot")
     parser.add_argument("--out", required=True, type=Path, help="output directory (created if missing)")
     parser.add_argument("--json", action="store_true", help="print render.json to stdout")
 
@@ -44,7 +47,9 @@ def _parse_pose(text: str) -> tuple[float, float, float]:
     try:
         x_m, y_m, yaw_deg = (float(part) for part in text.split(","))
     except ValueError:
-        raise UserError(f"--pose {text!r}: give three comma-separated numbers 'x_m,y_m,yaw_deg', e.g. --pose 1.5,2,90") from None
+        raise UserError(
+            f"--pose {text!r}: give three comma-separated numbers 'x_m,y_m,yaw_deg', e.g. --pose 1.5,2,90"
+        ) from None
     return x_m, y_m, math.radians(yaw_deg)
 
 
@@ -104,7 +109,9 @@ def _write_all(out_dir: Path, files: dict[str, bytes]) -> None:
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise UserError(f"--out {out_dir}: cannot create the directory ({err.strerror}); choose a writable path") from None
+        raise UserError(
+            f"--out {out_dir}: cannot create the directory ({err.strerror}); choose a writable path"
+        ) from None
     temporary = {name: out_dir / f".{name}.{os.getpid()}.tmp" for name in files}
     try:
         for name, payload in files.items():
