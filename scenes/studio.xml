@@ -104,7 +104,7 @@
     <!-- Kitchen along the east wall. -->
     <body name="obj:kitchen_counter:0" pos="5.7 2.6 0">
       <geom type="box" size="0.3 0.9 0.44" pos="0 0 0.44" material="linen"/>
-      <geom type="box" size="0.31 0.91 0.02" pos="0 0 0.9" material="black"/>
+      <geom type="box" size="0.3 0.91 0.02" pos="0 0 0.9" material="black"/>
     </body>
     <body name="obj:refrigerator:0" pos="5.65 4.1 0">
       <geom type="box" size="0.33 0.32 0.9" pos="0 0 0.9" material="steel"/>

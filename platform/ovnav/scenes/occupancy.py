@@ -197,6 +197,25 @@ def distance_to_cells_m(grid: OccupancyGrid, target: np.ndarray) -> np.ndarray:
     return ndimage.distance_transform_edt(~target) * grid.resolution_m
 
 
+def object_reach_m(grid: OccupancyGrid, model: mujoco.MjModel, labels, target: np.ndarray | None = None,
+                   data: mujoco.MjData | None = None) -> dict[str, float]:
+    """Object name -> distance (metres, cell centre to cell centre) from the object's footprint cells to
+    the nearest cell of ``target`` (default: the largest navigable component); inf when unreachable.
+
+    A robot whose centre stands on that cell is this far from the object (to within one cell).
+    """
+    if data is None:
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+    target = grid.largest_component() if target is None else target
+    distance = distance_to_cells_m(grid, target)
+    reach = {}
+    for instance in labels.instances:
+        cells = object_cells(grid, object_polygons(model, data, instance.geom_ids))
+        reach[instance.name] = float(distance[cells].min()) if cells.any() else float("inf")
+    return reach
+
+
 def draw_topdown(grid, model, labels, robot_xy_yaw=None, path_xy=None, scale: int = 4):
     """The top-down picture (H*scale, W*scale, 3) uint8 with +y up; see ``ovnav.scenes.topdown``."""
     from ovnav.scenes.topdown import draw_topdown as draw

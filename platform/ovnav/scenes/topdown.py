@@ -52,7 +52,13 @@ def draw_topdown(grid: OccupancyGrid, model: mujoco.MjModel, labels, robot_xy_ya
     cells[grid.free] = FREE_RGB
     cells[grid.navigable] = NAVIGABLE_RGB
     tags = []
-    for instance in (labels.instances if labels is not None else ()):
+    def drawing_order(instance) -> tuple[bool, float]:
+        geoms = list(instance.geom_ids)
+        collides = bool(np.any((model.geom_contype[geoms] != 0) | (model.geom_conaffinity[geoms] != 0)))
+        bottom = float(np.min(data.geom_xpos[geoms][:, 2] - model.geom_rbound[geoms]))
+        return collides, bottom
+
+    for instance in sorted(labels.instances if labels is not None else (), key=drawing_order):
         polygons = object_polygons(model, data, instance.geom_ids)
         mask = object_cells(grid, polygons)
         if not mask.any():

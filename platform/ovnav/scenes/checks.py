@@ -1,0 +1,150 @@
+"""Checks of a scene file: what ``platform scenes check`` runs, one function per check.
+
+Each check returns a list of problems (human sentences naming the element and how to fix it); an
+empty list means the check passed. ``load_scene`` turns every way a file can fail to load into a
+``UserError`` that names the file, the element and the fix.
+"""
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import mujoco
+import numpy as np
+
+from ovnav.errors import UserError
+from ovnav.scenes.labels import OBJECT_PREFIX, SceneLabels, label_model
+from ovnav.scenes.occupancy import OccupancyGrid, object_reach_m, occupancy_grid
+
+STEP_S = 1.0
+REACH_M = 1.0
+PENETRATION_M = 0.001
+_WARNINGS = {int(getattr(mujoco.mjtWarning, name)): name for name in dir(mujoco.mjtWarning)
+             if name.startswith("mjWARN_")}
+_LABEL_LIKE = re.compile(r"^(obj|object)[:_\-.]", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class LoadedScene:
+    """A compiled scene with its labels."""
+
+    path: Path
+    model: mujoco.MjModel
+    labels: SceneLabels
+
+
+def _xml_error(path: Path) -> str | None:
+    """A message naming the line of a malformed XML file, or None when it parses."""
+    try:
+        ET.parse(path)
+    except ET.ParseError as err:
+        line, column = err.position
+        return (f"{path}: malformed XML at line {line}, column {column} ({err.msg}); fix the markup there "
+                "(every tag closed, attribute values quoted)")
+    return None
+
+
+def load_scene(path: str | Path) -> LoadedScene:
+    """Compile ``path`` and label its objects; raises ``UserError`` saying what to fix."""
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{path}: no such scene file; give the path of an MJCF .xml file")
+    message = _xml_error(path)
+    if message:
+        raise UserError(message)
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as err:
+        text = " ".join(str(err).split())
+        hint = ""
+        if "resource not found" in text.lower() or "could not open file" in text.lower():
+            hint = "; a referenced file (mesh, texture, include) is missing: check its file= path, which is " \
+                   "relative to the scene file (or to meshdir/texturedir)"
+        raise UserError(f"{path}: MuJoCo cannot compile it: {text}{hint}") from None
+    labels = label_model(model, source=str(path))
+    return LoadedScene(path, model, labels)
+
+
+def warnings_after_steps(model: mujoco.MjModel, duration_s: float = STEP_S) -> list[str]:
+    """Step the scene alone for ``duration_s``; one problem per MuJoCo warning that fired."""
+    data = mujoco.MjData(model)
+    steps = max(1, int(round(duration_s / model.opt.timestep)))
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    problems = []
+    for index, count in enumerate(data.warning.number):
+        if count > 0:
+            name = _WARNINGS.get(index, f"warning {index}")
+            problems.append(f"MuJoCo raised {name} {int(count)} times while stepping {duration_s:g} s "
+                            f"(first info {int(data.warning.lastinfo[index])}); fix the model (e.g. overlapping "
+                            "free bodies, bad inertias, too many contacts)")
+    if not np.all(np.isfinite(data.qpos)):
+        problems.append("the simulation diverged (NaN positions) within 1 s; check masses, inertias and joints")
+    return problems
+
+
+def unlabelled_lookalikes(model: mujoco.MjModel) -> list[str]:
+    """Bodies and geoms whose names look like labels but do not follow ``obj:<category>:<instance>``."""
+    problems = []
+    for kind, count in ((mujoco.mjtObj.mjOBJ_BODY, model.nbody), (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom)):
+        for index in range(count):
+            name = mujoco.mj_id2name(model, kind, index) or ""
+            if _LABEL_LIKE.match(name) and not name.startswith(OBJECT_PREFIX):
+                what = "body" if kind == mujoco.mjtObj.mjOBJ_BODY else "geom"
+                problems.append(f"{what} {name!r} looks like an object label but does not start with "
+                                f"'{OBJECT_PREFIX}'; rename it 'obj:<category>:<instance>' (e.g. 'obj:chair:0')")
+    return problems
+
+
+def unreachable_objects(model: mujoco.MjModel, labels: SceneLabels, grid: OccupancyGrid,
+                        reach_m: float = REACH_M) -> list[str]:
+    """Objects with no navigable cell of the main connected free space within ``reach_m``."""
+    reach = object_reach_m(grid, model, labels)
+    return [f"object {name!r} is {distance:.2f} m from the nearest cell a {grid.robot_radius_m:g} m robot can "
+            f"reach (limit {reach_m:g} m); move it out of its corner or widen the way to it"
+            for name, distance in reach.items() if distance > reach_m]
+
+
+def penetrations(path: str | Path, tolerance_m: float = PENETRATION_M) -> list[tuple[str, str, float]]:
+    """(geom or body name, other, depth m) for object geoms that interpenetrate anything by more than
+    ``tolerance_m``, found by giving every labelled top-level body a free joint and running collision."""
+    spec = mujoco.MjSpec.from_file(str(path))
+    for body in spec.worldbody.bodies:
+        if body.name.startswith(OBJECT_PREFIX) and not body.joints:
+            body.add_freejoint()
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    found = []
+    for contact in data.contact[: data.ncon]:
+        if contact.dist < -tolerance_m:
+            names = []
+            for geom in contact.geom:
+                body = model.body(model.geom_bodyid[geom]).name
+                names.append(body or model.geom(geom).name or f"geom {geom}")
+            found.append((names[0], names[1], float(-contact.dist)))
+    return found
+
+
+def check_scene(path: str | Path) -> dict:
+    """Run every check on one file; ``{"path", "ok", "problems", "objects", "categories", ...}``."""
+    path = Path(path)
+    try:
+        scene = load_scene(path)
+    except UserError as err:
+        return {"path": str(path), "ok": False, "problems": [str(err)], "objects": 0, "categories": 0}
+    problems = warnings_after_steps(scene.model)
+    problems += unlabelled_lookalikes(scene.model)
+    if not scene.labels.instances:
+        problems.append("no labelled object; name object bodies 'obj:<category>:<instance>' "
+                        "(see scenes/README.md)")
+        grid_summary = {}
+    else:
+        grid = occupancy_grid(scene.model)
+        problems += unreachable_objects(scene.model, scene.labels, grid)
+        main = grid.largest_component()
+        grid_summary = {"navigable_m2": float(main.sum() * grid.resolution_m ** 2)}
+    return {"path": str(path), "ok": not problems, "problems": problems,
+            "objects": len(scene.labels.instances),
+            "categories": len({i.category.key for i in scene.labels.instances}), **grid_summary}
