@@ -19,9 +19,10 @@
       <default class="visual">
         <geom contype="0" conaffinity="0" group="1" mass="0"/>
       </default>
-      <!-- Hull: contacts within 4 mm are detected (bumper travel) but exert no force until touching. -->
+      <!-- Hull: contacts within 8 mm (more than one control period of travel) are detected (the bumper
+           travel) but exert no force until touching. -->
       <default class="hull">
-        <geom mass="0" margin="0.004" gap="0.004"/>
+        <geom mass="0" margin="0.008" gap="0.008"/>
       </default>
       <default class="sensor_site">
         <site type="sphere" size="0.004" group="4" rgba="1 0.3 0 1"/>
@@ -49,7 +50,7 @@
             friction="0 0 0" material="metal"/>
       <!-- Sensor mast: massless here (the payload mount of the real robot is not documented). -->
       <geom name="mast" class="hull" type="cylinder" fromto="-0.02 0 0.09 -0.02 0 1.29" size="0.0125" material="metal"/>
-      <geom name="lidar_housing" class="hull" type="box" size="0.0325 0.0325 0.03" pos="-0.02 0 0.45" material="lidar"/>
+      <geom name="lidar_housing" class="hull" type="cylinder" size="0.0325 0.03" pos="-0.02 0 0.45" material="lidar"/>
       <geom name="camera_housing" class="visual" type="box" size="0.015 0.045 0.02" pos="-0.005 0 1.31" material="camera"/>
       <camera name="camera" pos="0.012 0 1.31" xyaxes="0 -1 0 0 0 1" fovy="68.6"/>
       <site name="lidar" class="sensor_site" pos="-0.02 0 0.46"/>

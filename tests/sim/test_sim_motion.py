@@ -75,6 +75,35 @@ def test_blocked_forward_does_not_slide_along_the_wall(tmp_path):
     assert math.degrees(yaw) == pytest.approx(45, abs=2.0)
 
 
+def test_after_a_collision_the_robot_turns_and_backs_off(tmp_path):
+    world = wall_world(tmp_path, face_x_m=0.6)
+    while not world.execute(Action.MOVE_FORWARD).collided:
+        pass
+    before = world.pose()
+    result = world.execute(Action.TURN_LEFT)
+    assert not result.collided
+    assert _moved(before, world.pose())[1] == pytest.approx(TURN_STEP_DEG, abs=1.0)
+    for _ in range(5):
+        world.execute(Action.TURN_LEFT)
+    assert not world.execute(Action.MOVE_FORWARD).collided, "the wall behind does not block"
+    assert world.pose()[0] < 0.6 - robot.BODY_RADIUS_M - 0.2
+
+
+def test_the_mast_is_blocked_by_an_overhang(tmp_path):
+    path = tmp_path / "table.xml"
+    path.write_text(
+        '<mujoco><worldbody><light pos="0 0 3"/><geom name="floor" type="plane" size="5 5 0.1"/>'
+        '<geom name="tabletop" type="box" size="0.5 1 0.1" pos="0.9 0 0.45"/></worldbody></mujoco>'
+    )
+    world = World(path)
+    results = [world.execute(Action.MOVE_FORWARD) for _ in range(4)]
+    assert [r.collided for r in results] == [False, True, True, True]
+    housing = world.model.geom(robot.LIDAR_HOUSING)
+    housing_front_x = world.data.geom_xpos[housing.id][0] + housing.size[0]
+    assert 0.39 < housing_front_x <= 0.4 + 1e-3, "the lidar on the mast meets the table edge first"
+    assert world.sensors().bumped_zones == (), "the bumper stays free under the table"
+
+
 def test_turning_next_to_a_wall_works(tmp_path):
     world = wall_world(tmp_path, face_x_m=0.6)
     world.reset(0.6 - robot.BODY_RADIUS_M - 0.01, 0.0, 0.0)

@@ -3,9 +3,10 @@
 ``MOVE_FORWARD`` drives ``FORWARD_STEP_M`` along the heading it started with and ``TURN_LEFT`` /
 ``TURN_RIGHT`` turn ``TURN_STEP_DEG`` in place. Each follows a speed profile that respects the base
 controller's limits (speed ramps down as ``sqrt(2 a d)`` toward the goal), measures its progress on the
-odometry every control tick, and ends early when it is blocked: a bump (hull contact) stops the robot
-at once, and a move that makes no progress for ``stall_window_s`` stops too. A blocked move is a
-collision; the robot never slides along the obstacle.
+odometry every control tick, and ends early when it is blocked: a forward move stops at once when the
+bumper is pressed (contact ahead), and a move that makes no progress for ``stall_window_s`` stops too.
+A blocked move is a collision; the robot never slides along the obstacle. Turns ignore the bumper
+(the round robot turns in place against a wall) and end early only when they stall.
 
 The loop talks to a ``MotionBase``: the simulator implements it, and so can a real robot's HAL.
 """
@@ -71,13 +72,13 @@ class MotionBase(Protocol):
         """``(v_mps, omega_radps)`` measured over the last control period."""
 
     def drive(self, v_mps: float, omega_radps: float) -> bool:
-        """Command a twist for one control period and wait it out; True when the bumper is pressed."""
+        """Command a twist for one control period and wait it out; True when blocked ahead (bumper)."""
 
     def halt(self) -> None:
         """Stop at once (bump reflex)."""
 
     def bumper_pressed(self) -> bool:
-        """Whether the front bumper is pressed now."""
+        """Whether the robot is blocked ahead now (front bumper pressed)."""
 
     def now_s(self) -> float:
         """Robot time."""
@@ -94,10 +95,10 @@ def _turn_speed(remaining_rad: float, config: MotionConfig) -> float:
     return math.copysign(speed, remaining_rad)
 
 
-def _settle(base: MotionBase, config: MotionConfig) -> bool:
-    """Command zero until the robot stands; True if it bumped meanwhile."""
+def _settle(base: MotionBase, config: MotionConfig, stop_on_bump: bool) -> bool:
+    """Command zero until the robot stands; True if it bumped meanwhile (when ``stop_on_bump``)."""
     for _ in range(max(1, round(config.settle_max_s / base.control_period_s))):
-        if base.drive(0.0, 0.0):
+        if base.drive(0.0, 0.0) and stop_on_bump:
             base.halt()
             return True
         v_mps, omega_radps = base.odometry_speed()
@@ -132,9 +133,11 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
     else:
         raise ValueError(f"execute() runs motion actions only, not {action!r}")
 
+    forward = action == Action.MOVE_FORWARD
+
     def progress() -> float:
         x, y, yaw = base.odometry_pose()
-        if action == Action.MOVE_FORWARD:
+        if forward:
             return (x - x0) * cos0 + (y - y0) * sin0
         return wrap_angle(yaw - yaw0)
 
@@ -146,13 +149,13 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
             break
         # Aim one control period ahead: the command takes that long to act.
         v_mps, omega_radps = base.odometry_speed()
-        remaining -= (v_mps if action == Action.MOVE_FORWARD else omega_radps) * period_s * config.lead_periods
-        if action == Action.MOVE_FORWARD:
+        remaining -= (v_mps if forward else omega_radps) * period_s * config.lead_periods
+        if forward:
             heading_error = wrap_angle(yaw0 - base.odometry_pose()[2])
             command = (_forward_speed(remaining, config), config.heading_gain_per_s * heading_error)
         else:
             command = (0.0, _turn_speed(remaining, config))
-        if base.drive(*command):
+        if base.drive(*command) and forward:
             base.halt()
             blocked = True
             break
@@ -161,7 +164,7 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
             base.halt()
             blocked = True
             break
-    blocked = _settle(base, config) or blocked
+    blocked = _settle(base, config, stop_on_bump=forward) or blocked
     x, y, yaw = base.odometry_pose()
     return ActionResult(
         collided=blocked,

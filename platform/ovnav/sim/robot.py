@@ -74,6 +74,11 @@ IMU_SITE = name("imu")
 CHASSIS = name("chassis")
 HULL_GEOMS = (name("chassis"), name("mast"), name("lidar_housing"))
 """Geoms whose contact with the scene is a collision (wheels and caster touch the floor)."""
+HULL_MARGIN_M = 0.008
+"""Contact margin of the hull geoms (the bumper's travel): contacts this close are sensed."""
+BUMP_MAX_NORMAL_Z = 0.7
+"""Only contacts with a normal at least 45 deg from vertical push the hull sideways (bump); the
+floor or the top of a threshold under the chassis does not."""
 
 BUMPER_ZONES = ("bump_left", "bump_front_left", "bump_front_center", "bump_front_right", "bump_right")
 """Create 3 hazard frame names, left to right."""

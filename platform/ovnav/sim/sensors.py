@@ -1,9 +1,9 @@
 """The Create 3's own sensors in the simulator: bumper, cliff and IR proximity, IMU, wheel encoders.
 
 Poses come from ``robots/create3/create3.xml`` (documented in its README). The bumper is contact based:
-a contact of the robot's hull with the scene presses the zone whose bearing contains the contact point
-(the chassis has a few millimetres of contact margin, the bumper's travel, so it presses just before
-the hull touches). Cliff and IR sensors cast rays from their sites along the site's z axis; each IR
+a sideways contact of the chassis with the scene presses the zone whose bearing contains the contact
+point (the hull has 8 mm of contact margin, the bumper's travel, so it presses just before the hull
+touches). Cliff and IR sensors cast rays from their sites along the site's z axis; each IR
 sensor casts a small cone covering its 10 deg field of view. The IMU and encoders read MuJoCo sensors.
 """
 
@@ -61,6 +61,7 @@ class RobotSensors:
         self.model = model
         self.base_body_id = model.body(robot.BASE_BODY).id
         self.hull_geom_ids = frozenset(model.geom(g).id for g in robot.HULL_GEOMS)
+        self.chassis_geom_id = model.geom(robot.CHASSIS).id
         hull = np.zeros(model.ngeom, bool)
         hull[list(self.hull_geom_ids)] = True
         self._hull_mask = hull
@@ -75,23 +76,43 @@ class RobotSensors:
         self._ray_geom = np.zeros(5, np.int32)
         self._ray_dist = np.zeros(5)
 
+    def _hull_contacts(self, data: mujoco.MjData) -> np.ndarray:
+        """Indices of the contacts that press the hull sideways (within the bumper travel)."""
+        n = data.ncon
+        if n == 0:
+            return np.empty(0, int)
+        contacts = data.contact
+        hull = self._hull_mask[contacts.geom[:n]].any(axis=1)
+        if not hull.any():
+            return np.empty(0, int)
+        sideways = np.abs(contacts.frame[:n, 2]) < robot.BUMP_MAX_NORMAL_Z
+        return np.flatnonzero(hull & sideways & (contacts.dist[:n] <= robot.HULL_MARGIN_M))
+
     def hull_contact(self, data: mujoco.MjData) -> bool:
-        """Whether any hull geom touches (or is within the bumper margin of) the scene."""
-        if data.ncon == 0:
-            return False
-        return bool(self._hull_mask[data.contact.geom[: data.ncon]].any())
+        """Whether a hull geom touches (or is within the bumper travel of) the scene."""
+        return self._hull_contacts(data).size > 0
+
+    def contact_ahead(self, data: mujoco.MjData) -> bool:
+        """Whether a hull contact lies ahead of its hull geom's centre (it blocks driving forward).
+
+        The chassis's contacts ahead are bumper presses; the mast's (a table edge) block as well."""
+        forward = data.xmat[self.base_body_id].reshape(3, 3)[:, 0]
+        for i in self._hull_contacts(data):
+            contact = data.contact[i]
+            for geom in contact.geom:
+                if self._hull_mask[geom] and float(forward @ (contact.pos - data.geom_xpos[geom])) > 0:
+                    return True
+        return False
 
     def bumper(self, data: mujoco.MjData) -> tuple[bool, ...]:
-        """Pressed state of each zone of ``robot.BUMPER_ZONES``."""
+        """Pressed state of each zone of ``robot.BUMPER_ZONES`` (chassis contacts, by bearing)."""
         pressed = [False] * len(robot.BUMPER_ZONES)
-        if not self.hull_contact(data):
-            return tuple(pressed)
         base_pos = data.xpos[self.base_body_id]
         base_rot = data.xmat[self.base_body_id].reshape(3, 3)
         edges = robot.BUMPER_ZONE_EDGES_DEG
-        for i in range(data.ncon):
+        for i in self._hull_contacts(data):
             contact = data.contact[i]
-            if not (self._hull_mask[contact.geom[0]] or self._hull_mask[contact.geom[1]]):
+            if self.chassis_geom_id not in (contact.geom[0], contact.geom[1]):
                 continue
             local = base_rot.T @ (contact.pos - base_pos)
             bearing_deg = math.degrees(math.atan2(local[1], local[0]))

@@ -20,13 +20,13 @@ import mujoco
 import numpy as np
 
 from ovnav.scenes.labels import SceneLabels, label_model
-from ovnav.sim import robot
 from ovnav.sim.actions import TILT_STEP_DEG, Action
 from ovnav.sim.camera import PROFILES, CameraProfile
 from ovnav.sim.compose import compose
 from ovnav.sim.controller import TwistController, TwistLimits
 from ovnav.sim.lidar import Mid360, Mid360Config
-from ovnav.sim.motion import ActionResult, MotionConfig, execute
+from ovnav.sim import motion, robot
+from ovnav.sim.motion import ActionResult, MotionConfig
 from ovnav.sim.odometry import OdometryNoise, WheelOdometry
 from ovnav.sim.sensors import RobotSensors, SensorReadings
 
@@ -62,14 +62,13 @@ class _Base:
         world = self._world
         world._twist.command(v_mps, omega_radps, world.data.time)
         world._tick()
-        return world._sensors.hull_contact(world.data)
+        return world._sensors.contact_ahead(world.data)
 
     def halt(self) -> None:
         self._world._halt()
 
     def bumper_pressed(self) -> bool:
-        world = self._world
-        return world._sensors.hull_contact(world.data) and any(world._sensors.bumper(world.data))
+        return self._world._sensors.contact_ahead(self._world.data)
 
     def now_s(self) -> float:
         return float(self._world.data.time)
@@ -90,7 +89,7 @@ class World:
         seed: int = 0,
         odometry_noise: OdometryNoise | None = None,
         lidar: Mid360Config = Mid360Config(),
-        motion: MotionConfig = MotionConfig(),
+        motion_config: MotionConfig = MotionConfig(),
         limits: TwistLimits = TwistLimits(),
     ):
         self.scene_path = None if scene_path is None else Path(scene_path)
@@ -101,7 +100,7 @@ class World:
         self.labels: SceneLabels = label_model(self.model, source=source)
         self.camera_name = robot.CAMERA
         self.lidar_site = robot.LIDAR_SITE
-        self.motion_config = motion
+        self.motion_config = motion_config
         self._camera_id = self.model.camera(robot.CAMERA).id
         self._camera_level_quat = self.model.cam_quat[self._camera_id].copy()
         self._left_actuator = self.model.actuator(robot.LEFT_WHEEL).id
@@ -186,7 +185,7 @@ class World:
             step = TILT_STEP_DEG if action == Action.LOOK_UP else -TILT_STEP_DEG
             self.set_tilt(self.tilt_deg + step)
             return ActionResult(False, 0.0, 0.0, 0.0)
-        return execute(self._base, action, self.motion_config)
+        return motion.execute(self._base, action, self.motion_config)
 
     def set_twist(self, v_mps: float, omega_radps: float) -> tuple[float, float]:
         """Command a body twist now (as ``/cmd_vel``); returns it after clamping to the limits.
@@ -195,15 +194,16 @@ class World:
 
     def step(self, duration_s: float) -> bool:
         """Advance ``duration_s`` (whole control periods) executing the last command; returns whether
-        the bumper was pressed. A press while driving forward stops the base (the bump reflex)."""
-        bumped = False
+        the robot touched the scene. Contact ahead while driving forward stops the base (the bump
+        reflex); turning and backing away still work."""
+        touched = False
         for _ in range(max(1, round(duration_s / robot.CONTROL_PERIOD_S))):
             self._tick()
             if self._sensors.hull_contact(self.data):
-                bumped = True
-                if self._twist.current[0] > 0 and any(self._sensors.bumper(self.data)):
+                touched = True
+                if self._twist.current[0] > 0 and self._sensors.contact_ahead(self.data):
                     self._halt()
-        return bumped
+        return touched
 
     # -- sensing -----------------------------------------------------------------------------------
 
