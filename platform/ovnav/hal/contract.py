@@ -144,6 +144,8 @@ class Robot(ABC):
     name: str = "robot"
     guard: Any
     """The ``ovnav.hal.safety.SafetyGuard`` every ``send_action`` goes through."""
+    control_period_s: float = 0.05
+    """Period of closed-loop motion control (``ovnav.hal.motion``)."""
 
     @property
     @abstractmethod

@@ -12,10 +12,6 @@ from ovnav.hal.contract import Robot
 from ovnav.sim.actions import Action
 from ovnav.sim.motion import ActionResult, MotionConfig, execute
 
-REAL_CONTROL_PERIOD_S = 0.05
-"""On hardware the loop runs at the odometry rate (20 Hz)."""
-
-
 class RobotMotionBase:
     """``MotionBase`` over a ``Robot``: ``drive`` sends a twist and lets one control period pass."""
 
@@ -52,10 +48,11 @@ class RobotMotionBase:
         return self.robot.now_s()
 
 
-def execute_action(robot: Robot, action: Action, control_period_s: float,
+def execute_action(robot: Robot, action: Action, control_period_s: float | None = None,
                    config: MotionConfig = MotionConfig()) -> tuple[ActionResult, list[dict[str, float]]]:
-    """Run one discrete action on ``robot``; returns the result and the twists actually sent."""
-    base = RobotMotionBase(robot, control_period_s)
+    """Run one discrete action on ``robot`` (at its ``control_period_s`` unless given); returns the
+    result and the twists actually sent."""
+    base = RobotMotionBase(robot, control_period_s or robot.control_period_s)
     if action in (Action.LOOK_UP, Action.LOOK_DOWN):
         return ActionResult(False, 0.0, 0.0, 0.0), []
     # plan within what the safety layer lets through (``--max-speed``), so the profile stays closed loop

@@ -32,6 +32,8 @@ def _load(path: str):
 
 class RealRobot(Robot):
     name = "create3"
+    control_period_s = 0.05
+    """Closed-loop motion runs at the odometry rate (20 Hz)."""
 
     def __init__(self, config: RobotConfig | None = None, max_speed_mps: float | None = None,
                  camera_wait_s: float = 1.0):

@@ -7,6 +7,7 @@ simulator has: ``category_id`` (per-pixel ids for the ``gt`` segmenter) and ``gt
 """
 
 import math
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +31,8 @@ def ir_intensity(range_m: np.ndarray) -> np.ndarray:
 
 class SimRobot(Robot):
     name = "create3-sim"
+    control_period_s = create3.CONTROL_PERIOD_S
+    """Closed-loop motion runs at the simulated controller's rate (50 Hz)."""
 
     def __init__(self, scene: str | Path, camera: CameraProfile | str = "ovon", seed: int = 0,
                  start_xy_yaw: tuple[float, float, float] | None = None, max_speed_mps: float | None = None,
@@ -102,7 +105,8 @@ class SimRobot(Robot):
         kinds = {kind for kind, _ in hazards}
         return {"odom.x_m": x, "odom.y_m": y, "odom.yaw_rad": yaw, "odom.linear_mps": v, "odom.angular_radps": w,
                 "hazard.bump": HAZARD_BUMP in kinds, "hazard.cliff": HAZARD_CLIFF in kinds, "hazards": hazards,
-                "ir_intensity": ir_intensity(readings.ir_range_m), "timestamp_s": self.world.time_s}
+                "ir_intensity": ir_intensity(readings.ir_range_m), "timestamp_s": self.world.time_s,
+                "gt.pose": np.array(self.world.pose())}
 
     def get_observation(self) -> dict[str, Any]:
         obs = self.get_odometry()
@@ -111,7 +115,6 @@ class SimRobot(Robot):
         obs["category_id"] = frame.category_id
         if self.depth:
             obs["depth_m"] = frame.depth_m
-        obs["gt.pose"] = np.array(self.world.pose())
         if self.lidar:
             obs["lidar_points"] = self._lidar_in_base(self.world.lidar_points())
         return obs
@@ -141,3 +144,29 @@ class SimRobot(Robot):
         self.renderer.close()
         self.world = None
         self.renderer = None
+
+
+@lru_cache(maxsize=4)
+def scene_goals(scene: str, camera: str):
+    """The scene's grid, graph and goal sets by category (``ovnav.nav.generate.SceneTask``), once per process."""
+    from ovnav.nav.generate import scene_task
+
+    return scene_task(scene, camera=camera)
+
+
+def sim_judge(robot: SimRobot):
+    """A ``loop.Judge``: success = STOP within 0.25 m of a goal viewpoint (the benchmark's rule), true pose."""
+    from ovnav.nav import metrics
+    from ovnav.scenes.vocabulary import resolve
+
+    def judge(goal_text: str, stopped: bool) -> dict[str, Any]:
+        task = scene_goals(robot.scene, robot.camera.name)
+        category = resolve(goal_text)
+        if category is None or category.name not in task.goal_sets:
+            return {"success": False, "distance_m": None, "category": None}
+        viewpoints = task.goal_sets[category.name].all_viewpoints_xy_m()
+        x, y, _ = robot.world.pose()
+        return {"success": metrics.is_success(stopped, (x, y), viewpoints), "category": category.name,
+                "distance_m": round(float(metrics.nearest_viewpoint_m((x, y), viewpoints)), 3)}
+
+    return judge

@@ -1,0 +1,201 @@
+"""Run the navigation loop on a robot: sim, the real Create 3, or a replayed recording.
+
+    platform run --backend sim --scene studio --policy expert --goal "bed" --goal "tv" --record run.mcap
+    platform run --backend real --robot-config robots/create3/robot.toml --goal "white box" --max-speed 0.2
+    platform run --backend replay --log run.mcap --policy policies/ovsegdt
+
+Goals are pursued one after another from where the robot stands; each ends at STOP or after
+--max-steps. A status line shows progress; at the end a summary and a top-down picture (the scene
+map in sim, an occupancy grid from the lidar otherwise). Ctrl-C or SIGTERM stop the robot (a zero
+twist is always the last command).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ovnav.console import emit
+from ovnav.errors import UserError
+from ovnav.hal.contract import BACKENDS, Robot, backend_class
+from ovnav.hal.loop import RunResult, run_navigation
+from ovnav.hal.safety import Terminated, stop_on_signals
+
+DEFAULT_SCENE = "studio"
+DEFAULT_SEGMENTER = {"sim": "gt", "real": "embedded", "replay": "recorded"}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--backend", choices=sorted(BACKENDS), default="sim")
+    parser.add_argument("--scene", default=DEFAULT_SCENE, help="sim: a shipped scene name or an MJCF path")
+    parser.add_argument("--policy", default=None,
+                        help="a policy directory or shipped policy name (default: the shipped one); "
+                             "'expert' (sim only) runs the privileged teacher")
+    parser.add_argument("--goal", action="append", default=[], help="a goal in words; repeat for a sequence")
+    parser.add_argument("--max-steps", type=int, default=500, help="steps per goal")
+    parser.add_argument("--record", type=Path, default=None, help="write an MCAP recording here")
+    parser.add_argument("--max-speed", type=float, default=None, help="lower the linear speed limit (m/s)")
+    parser.add_argument("--robot-config", type=Path, default=None, help="real: the robot config file")
+    parser.add_argument("--log", type=Path, default=None, help="replay: the MCAP recording to feed back")
+    parser.add_argument("--segmenter", default=None,
+                        help="goal masks: gt (sim), embedded or yoloe; default gt in sim, embedded on the robot, "
+                             "the recorded masks in replay")
+    parser.add_argument("--camera", default="ovon", help="sim camera profile (ovon or zedx)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--topdown", type=Path, default=Path("run_topdown.png"), help="trajectory picture (PNG)")
+    parser.add_argument("--quiet", action="store_true", help="no live status line")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def make_robot(args: argparse.Namespace) -> Robot:
+    cls = backend_class(args.backend)
+    if args.backend == "sim":
+        return cls(args.scene, camera=args.camera, seed=args.seed, max_speed_mps=args.max_speed)
+    if args.backend == "real":
+        from ovnav.hal.config import load_config
+
+        return cls(load_config(args.robot_config), max_speed_mps=args.max_speed)
+    if args.log is None:
+        raise UserError("--backend replay needs --log RECORDING.mcap")
+    return cls(args.log, max_speed_mps=args.max_speed)
+
+
+def make_masker(name: str):
+    """(obs, goal) -> (H, W) uint8 mask from a perception segmenter, or the recorded mask."""
+    if name == "recorded":
+        def recorded(obs: dict, goal: str) -> np.ndarray:
+            if "goal_mask" not in obs:
+                raise UserError("the recording has no goal masks; pass --segmenter embedded")
+            return obs["goal_mask"]
+
+        return recorded
+    from ovnav.perception.segmenter import build_segmenter
+
+    segmenter = build_segmenter(name)
+
+    def predicted(obs: dict, goal: str) -> np.ndarray:
+        return segmenter.segment(obs["rgb"], goal, obs.get("category_id")).mask.astype(np.uint8)
+
+    return predicted
+
+
+def make_embedder(encoder_name: str | None):
+    if encoder_name is None:
+        return lambda goal: np.zeros(1, np.float32)
+    from ovnav.policy.text_encoder import build_text_encoder
+
+    encoder = build_text_encoder(encoder_name)
+    return lambda goal: np.asarray(encoder.encode([goal])[0], np.float32)
+
+
+def write_picture(path: Path, rgb: np.ndarray) -> Path:
+    import cv2
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.png")
+    if not cv2.imwrite(str(tmp), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
+        raise UserError(f"cannot write {path}")
+    tmp.replace(path)
+    return path
+
+
+def topdown_picture(args: argparse.Namespace, robot: Robot, result: RunResult, lidar_map) -> np.ndarray:
+    """The scene map with the true path in sim; the lidar occupancy grid with the odometry path otherwise."""
+    if args.backend == "sim":
+        from ovnav.nav.generate import compile_scene, scene_grid
+        from ovnav.scenes.labels import label_model
+        from ovnav.scenes.topdown import draw_topdown
+
+        grid, _ = scene_grid(args.scene)
+        model, data = compile_scene(args.scene)
+        path = np.array([p[:2] for p in result.trajectory_true]).reshape(-1, 2)
+        last = result.trajectory_true[-1] if result.trajectory_true else None
+        return draw_topdown(grid, model, label_model(model, args.scene), robot_xy_yaw=last, path_xy=path, data=data)
+    return lidar_map.picture(result.trajectory_odom)
+
+
+def navigate(args: argparse.Namespace, robot: Robot, policy, goals: list[str], on_step=None) -> RunResult:
+    """Connect, run the loop with recording, always end with a zero twist; returns the result."""
+    from ovnav.hal.lidar_map import LidarMap
+    from ovnav.hal.motion import execute_action
+
+    segmenter = args.segmenter or DEFAULT_SEGMENTER[args.backend]
+    masker = make_masker(segmenter)
+    embed = make_embedder(policy.text_encoder)
+    recorder = None
+    if args.record is not None:
+        from ovnav.recording.writer import Recorder
+
+        recorder = Recorder(args.record)
+    lidar_map = LidarMap()
+    result = RunResult()
+    try:
+        with stop_on_signals(), robot:
+            judge = None
+            if args.backend == "sim":
+                from ovnav.hal.sim_robot import sim_judge
+
+                judge = sim_judge(robot)
+            executor = robot.execute_recorded if args.backend == "replay" else (lambda a: execute_action(robot, a))
+            if recorder is not None:
+                recorder.write("/run", {"backend": args.backend, "scene": args.scene, "policy": policy.name,
+                                        "goals": goals, "segmenter": segmenter}, int(robot.now_s() * 1e9))
+            result = run_navigation(robot, policy, goals, masker, executor, embed, args.max_steps, recorder, judge,
+                                    live=not args.quiet, lidar_map=lidar_map, on_step=on_step)
+            result.picture = topdown_picture(args, robot, result, lidar_map)
+    except (KeyboardInterrupt, Terminated) as stop:
+        result.interrupted = f"stopped by {type(stop).__name__}"
+        raise
+    finally:
+        if recorder is not None:
+            recorder.close()
+    return result
+
+
+def summary_text(summary: dict[str, Any]) -> str:
+    lines = []
+    for g in summary["goals"]:
+        outcome = ""
+        if "success" in g:
+            outcome = f" success={g['success']} distance={g['distance_m']} m"
+        lines.append(f"goal {g['goal']!r}: {g['steps']} steps, {'STOP' if g['stopped'] else 'no STOP'}, "
+                     f"{g['collisions']} collisions, {g['path_m']} m{outcome}")
+    lines.append(f"actions: {summary['action_counts']}; median policy time {summary['median_inference_ms']} ms")
+    if summary["safety_events"]:
+        lines.append(f"safety: {', '.join(summary['safety_events'])}")
+    for key in ("agreement", "interrupted", "recording", "topdown"):
+        if key in summary:
+            lines.append(f"{key}: {summary[key]}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ovnav.hal.policies import build_policy
+
+    robot = make_robot(args)
+    goals = list(args.goal)
+    agreement = None
+    if args.backend == "replay":
+        from ovnav.hal.replay_cli import AgreementPolicy
+
+        goals = goals or robot.goals()
+        policy = agreement = AgreementPolicy(build_policy(args.policy, robot, args.seed))
+    else:
+        if not goals:
+            raise UserError("give at least one --goal, e.g. --goal \"white box\"")
+        policy = build_policy(args.policy, robot, args.seed)
+    try:
+        result = navigate(args, robot, policy, goals)
+    except Terminated:
+        sys.stderr.write("terminated: the robot was sent a zero twist\n")
+        return 143
+    summary = result.summary()
+    if agreement is not None:
+        summary["agreement"] = agreement.report()
+    if args.record is not None:
+        summary["recording"] = str(args.record)
+    summary["topdown"] = str(write_picture(args.topdown, result.picture))
+    emit(summary, args.json, summary_text(summary))
+    return 0
