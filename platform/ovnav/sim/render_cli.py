@@ -123,6 +123,21 @@ def _write_all(out_dir: Path, files: dict[str, bytes]) -> None:
             path.unlink(missing_ok=True)
 
 
+def _image_files(frame, far_m: float) -> dict[str, bytes]:
+    """The PNG files of one frame, by name."""
+    valid = frame.depth_m < FAR_FRACTION * far_m
+    depth_mm = np.where(valid, np.clip(np.round(frame.depth_m * 1000), 0, 65535), 0).astype(np.uint16)
+    return {
+        "rgb.png": _encode_png(frame.rgb, rgb=True),
+        "depth.png": _encode_png(_colourise_depth(frame.depth_m, valid), rgb=True),
+        "depth_mm.png": _encode_png(depth_mm, rgb=False),
+        "instance.png": _encode_png(_colourise_ids(frame.instance_id), rgb=True),
+        "instance_id.png": _encode_png(frame.instance_id.astype(np.uint16), rgb=False),
+        "category.png": _encode_png(_colourise_ids(frame.category_id), rgb=True),
+        "category_id.png": _encode_png(frame.category_id.astype(np.uint16), rgb=False),
+    }
+
+
 def _visible(frame, labels) -> list[dict]:
     from ovnav.scenes.vocabulary import by_id
     from ovnav.sim.renderer import category_pixel_counts
@@ -150,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
     from ovnav.scenes.labels import label_model
     from ovnav.scenes.library import resolve_scene
     from ovnav.scenes.occupancy import draw_topdown, occupancy_grid
+    from ovnav.sim import robot
     from ovnav.sim.camera import profile
     from ovnav.sim.renderer import CameraRenderer
     from ovnav.sim.world import World
@@ -162,14 +178,14 @@ def run(args: argparse.Namespace) -> int:
     scene_path = resolve_scene(args.scene)
     world = World(scene_path, camera=camera)
     scene_model = mujoco.MjModel.from_xml_path(str(scene_path))
-    grid = occupancy_grid(scene_model, robot_radius_m=0.17)
+    grid = occupancy_grid(scene_model, robot_radius_m=robot.BODY_RADIUS_M)
 
     if args.pose is not None:
         x_m, y_m, yaw_rad = _parse_pose(args.pose)
         if not grid.is_navigable(x_m, y_m):
             raise UserError(
-                f"--pose {args.pose}: ({x_m}, {y_m}) is not navigable for a 0.17 m robot (inside or next to an "
-                "obstacle, or off the floor); pick a free spot (see --topdown) or leave --pose out"
+                f"--pose {args.pose}: ({x_m}, {y_m}) is not navigable for a {robot.BODY_RADIUS_M} m robot (inside or "
+                "next to an obstacle, or off the floor); pick a free spot (see --topdown) or leave --pose out"
             )
     else:
         x_m, y_m, yaw_rad = default_pose(grid, world)
@@ -178,18 +194,7 @@ def run(args: argparse.Namespace) -> int:
     with CameraRenderer(world.model, world.camera_name, camera.width_px, camera.height_px, world.labels,
                         shadows=args.shadows, multisample=args.shadows) as renderer:
         frame = renderer.render(world.data)
-    far_m = world.model.vis.map.zfar * world.model.stat.extent
-    valid = frame.depth_m < FAR_FRACTION * far_m
-    depth_mm = np.where(valid, np.clip(np.round(frame.depth_m * 1000), 0, 65535), 0).astype(np.uint16)
-    files = {
-        "rgb.png": _encode_png(frame.rgb, rgb=True),
-        "depth.png": _encode_png(_colourise_depth(frame.depth_m, valid), rgb=True),
-        "depth_mm.png": _encode_png(depth_mm, rgb=False),
-        "instance.png": _encode_png(_colourise_ids(frame.instance_id), rgb=True),
-        "instance_id.png": _encode_png(frame.instance_id.astype(np.uint16), rgb=False),
-        "category.png": _encode_png(_colourise_ids(frame.category_id), rgb=True),
-        "category_id.png": _encode_png(frame.category_id.astype(np.uint16), rgb=False),
-    }
+    files = _image_files(frame, world.model.vis.map.zfar * world.model.stat.extent)
     pose = world.pose()
     if args.topdown:
         topdown = draw_topdown(grid, scene_model, label_model(scene_model, str(scene_path)), robot_xy_yaw=pose)
