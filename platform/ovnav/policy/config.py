@@ -1,0 +1,159 @@
+"""Policy network configuration: one frozen dataclass, named presets, JSON round trip.
+
+Every size of the OVSegDT network lives here (defaults = the paper, ``../shared/design/method.md``).
+Image and text feature widths are not free parameters: they follow from the chosen encoders.
+"""
+
+import dataclasses
+import json
+from dataclasses import dataclass
+
+from ovnav.errors import UserError
+from ovnav.policy.image_encoder import encoder_spec
+
+TEXT_DIMS: dict[str, int] = {"minilm": 384, "siglip": 768}
+"""Output width of each text encoder of ``ovnav.policy.text_encoder``."""
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """The OVSegDT network; defaults are the paper's sizes."""
+
+    image_encoder: str = "siglip-b16-256"
+    """Frozen image encoder (``ovnav.policy.image_encoder``); its features are the image input."""
+    text_encoder: str = "siglip"
+    """Text encoder of the goal (``ovnav.policy.text_encoder``)."""
+    n_actions: int = 4
+    """STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT (6 with LOOK_UP/LOOK_DOWN)."""
+    prev_action_tokens: int = 7
+    """Previous-action vocabulary: 0 = episode start, else action + 1 (always 7, also for 4 actions)."""
+    prev_action_dim: int = 32
+    mask_px: int = 224
+    """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
+    mask_stages: tuple[int, ...] = (32, 64, 128, 256)
+    """ResNet9 (one BasicBlock per stage, GroupNorm) planes; the stem has mask_stages[0] planes."""
+    mask_dim: int = 128
+    """Width of the 3x3 compression conv and of the pooled mask feature."""
+    d_model: int = 512
+    n_layers: int = 4
+    n_heads: int = 8
+    mlp_hidden: int = 1024
+    """SwiGLU inner width."""
+    rope_base: float = 10_000.0
+    max_positions: int = 500
+    """Position ids lie in [0, max_positions): the episode step cap."""
+    context: int = 100
+    """Tokens one step attends to (itself + the last context - 1 steps); also the training chunk cap."""
+    norm_eps: float = 1e-6
+    seg_channels: tuple[int, ...] = (512, 256, 128, 64, 32)
+    """Segmentation head: ConvTranspose 1x1 -> 4x4 to seg_channels[0], then one x2 upsampling per
+    further entry (4 -> 8 -> 16 -> 32 -> 64), then a 1x1 conv to one logit per pixel."""
+    seg_points: int = 12_544
+    """Points sampled per mask for the Dice + BCE loss (PointRend-style, 112 x 112)."""
+    seg_oversample: float = 3.0
+    seg_importance: float = 0.75
+    """Fraction of the points taken from the most uncertain candidates (the rest uniform)."""
+
+    @property
+    def image_dim(self) -> int:
+        return encoder_spec(self.image_encoder).dim
+
+    @property
+    def text_dim(self) -> int:
+        if self.text_encoder not in TEXT_DIMS:
+            raise UserError(f"unknown text encoder '{self.text_encoder}'; choose one of: {', '.join(TEXT_DIMS)}")
+        return TEXT_DIMS[self.text_encoder]
+
+    @property
+    def token_dim(self) -> int:
+        """Width of the concatenated token [image | text | previous action | mask] before the fusion Linear."""
+        return self.image_dim + self.text_dim + self.prev_action_dim + self.mask_dim
+
+    @property
+    def seg_px(self) -> int:
+        return 4 * 2 ** (len(self.seg_channels) - 1)
+
+    def validate(self) -> "PolicyConfig":
+        """Raise a UserError naming the field when sizes are inconsistent; return self."""
+        checks = [
+            (self.d_model % self.n_heads == 0, "d_model must be a multiple of n_heads"),
+            ((self.d_model // max(self.n_heads, 1)) % 2 == 0, "the head width d_model / n_heads must be even (RoPE)"),
+            (1 <= self.context <= self.max_positions, "context must lie in [1, max_positions]"),
+            (self.mask_px % 2 == 0, "mask_px must be even (average-pooled by 2)"),
+            (self.n_actions >= 1 and self.prev_action_tokens >= self.n_actions + 1,
+             "prev_action_tokens must be at least n_actions + 1"),
+            (len(self.mask_stages) >= 1 and all(c % 2 == 0 for c in self.mask_stages),
+             "mask_stages must be even widths (GroupNorm uses width / 2 groups)"),
+            (self.mask_dim % 2 == 0, "mask_dim must be even"),
+            (len(self.seg_channels) >= 1 and all(c % 2 == 0 for c in self.seg_channels[:-1]),
+             "seg_channels must be even widths"),
+            (0.0 <= self.seg_importance <= 1.0 and self.seg_oversample >= 1.0,
+             "seg_importance must lie in [0, 1] and seg_oversample be >= 1"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise UserError(f"policy config: {message} (got {self})")
+        encoder_spec(self.image_encoder)
+        if self.text_encoder not in TEXT_DIMS:
+            raise UserError(f"unknown text encoder '{self.text_encoder}'; choose one of: {', '.join(TEXT_DIMS)}")
+        return self
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, sort_keys=True)
+
+
+def config_from_dict(data: dict, source: str = "config") -> PolicyConfig:
+    """A validated config from a dict (e.g. a checkpoint's config.json); unknown keys are an error."""
+    fields = {f.name: f for f in dataclasses.fields(PolicyConfig)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise UserError(f"{source}: unknown policy config fields {unknown}; valid fields: {sorted(fields)}")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+    try:
+        return PolicyConfig(**values).validate()
+    except (TypeError, ValueError) as err:
+        raise UserError(f"{source}: invalid policy config ({err})") from err
+
+
+PRESETS: dict[str, PolicyConfig] = {
+    "ovsegdt-siglip": PolicyConfig(),
+    "ovsegdt-lite0": PolicyConfig(image_encoder="efficientnet-lite0", text_encoder="minilm"),
+    "cpu-small": PolicyConfig(
+        image_encoder="efficientnet-lite0",
+        text_encoder="minilm",
+        mask_stages=(16, 32, 64, 128),
+        mask_dim=64,
+        d_model=256,
+        n_layers=4,
+        n_heads=4,
+        mlp_hidden=512,
+        seg_channels=(128, 64, 32, 16, 8),
+        seg_points=4096,
+    ),
+    "tiny": PolicyConfig(
+        image_encoder="efficientnet-lite0",
+        text_encoder="minilm",
+        mask_stages=(8, 8, 16, 16),
+        mask_dim=16,
+        d_model=32,
+        n_layers=2,
+        n_heads=2,
+        mlp_hidden=64,
+        seg_channels=(16, 8, 8, 8, 8),
+        seg_points=512,
+    ),
+}
+"""``ovsegdt-siglip``: the paper's network. ``ovsegdt-lite0``: the paper's widths on the embedded
+encoders (EfficientNet-Lite0 + MiniLM). ``cpu-small``: the shipped CPU policy, the same architecture
+at half width (transformer 256 / 4 heads of 64 / MLP 512, mask ResNet9 16..128 -> 64). ``tiny``:
+the same architecture at toy widths (context still 100) for fast tests of code that needs a policy."""
+
+
+def preset(name: str) -> PolicyConfig:
+    """The preset called ``name``; a UserError lists the valid names."""
+    if name not in PRESETS:
+        raise UserError(f"unknown policy preset '{name}'; choose one of: {', '.join(PRESETS)}")
+    return PRESETS[name].validate()

@@ -1,0 +1,91 @@
+"""ONNX export of the cached step graph (``OVSegDT.step``, window mode) and its parity check.
+
+The exported graph is the pure step function: it takes the new observation, the step index and
+the per-environment cache, and returns logits, values and the updated cache, so a runtime without
+PyTorch (onnxruntime on the robot computer) carries the cache between calls exactly like
+``PolicyRunner``. The number of environments N is a dynamic axis.
+
+Inputs:  image_features (N, Di) f32, text (N, Dt) f32, prev_action (N,) i64, goal_mask (N, 224, 224)
+         f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool.
+Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ovnav.errors import UserError
+from ovnav.policy.model import OVSegDT
+
+INPUTS = ("image_features", "text", "prev_action", "goal_mask", "positions", "tokens", "token_positions", "valid")
+OUTPUTS = ("logits", "values", "tokens_out", "token_positions_out", "valid_out")
+OPSET = 17
+
+
+class _StepGraph(torch.nn.Module):
+    def __init__(self, model: OVSegDT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, *inputs: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        return self.model.step(*inputs)
+
+
+def example_inputs(model: OVSegDT, n_envs: int, steps_done: int = 0, seed: int = 0) -> tuple[torch.Tensor, ...]:
+    """Random step inputs for ``n_envs`` environments with empty caches at step ``steps_done``."""
+    cfg = model.cfg
+    g = torch.Generator().manual_seed(seed)
+    tokens, token_positions, valid = model.empty_window(n_envs)
+    return (
+        torch.randn(n_envs, cfg.image_dim, generator=g),
+        torch.nn.functional.normalize(torch.randn(n_envs, cfg.text_dim, generator=g), dim=-1),
+        torch.randint(0, cfg.n_actions + 1, (n_envs,), generator=g),
+        (torch.rand(n_envs, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),
+        torch.full((n_envs,), steps_done, dtype=torch.long),
+        tokens, token_positions, valid,
+    )
+
+
+def export_onnx(model: OVSegDT, path: str | Path, n_envs: int = 1) -> Path:
+    """Write the step graph of ``model`` (eval mode) to ``path`` (written to a temp file, then renamed)."""
+    path = Path(path)
+    if path.suffix != ".onnx":
+        raise UserError(f"ONNX output {path} must end in .onnx")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    model = model.eval()
+    dynamic = {name: {0: "n_envs"} for name in INPUTS + OUTPUTS}
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        with torch.no_grad():
+            torch.onnx.export(_StepGraph(model), example_inputs(model, n_envs), str(tmp), input_names=list(INPUTS),
+                              output_names=list(OUTPUTS), dynamic_axes=dynamic, opset_version=OPSET, dynamo=False)
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def check_onnx(model: OVSegDT, path: str | Path, n_envs: int = 2, steps: int = 0, seed: int = 1) -> float:
+    """Run PyTorch and onnxruntime side by side for ``steps`` (default: context + 5, across the
+    window's slide) steps, feeding each its own caches; return the max |difference| of logits and values."""
+    import onnxruntime as ort
+
+    model = model.eval()
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    steps = steps or model.cfg.context + 5
+    torch_cache = onnx_cache = None
+    worst = 0.0
+    for t in range(steps):
+        inputs = list(example_inputs(model, n_envs, steps_done=t, seed=seed + t))
+        if torch_cache is not None:
+            inputs_torch = inputs[:5] + torch_cache
+            inputs_onnx = [x.numpy() for x in inputs[:5]] + onnx_cache
+        else:
+            inputs_torch, inputs_onnx = inputs, [x.numpy() for x in inputs]
+        with torch.no_grad():
+            logits, values, *torch_cache = model.step(*inputs_torch)
+        feeds = dict(zip(INPUTS, inputs_onnx))
+        o_logits, o_values, *onnx_cache = session.run(list(OUTPUTS), feeds)
+        worst = max(worst, float(np.abs(o_logits - logits.numpy()).max()), float(np.abs(o_values - values.numpy()).max()))
+    return worst

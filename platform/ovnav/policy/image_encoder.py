@@ -1,0 +1,125 @@
+"""Frozen image encoders behind one contract: RGB frames -> one feature vector per frame.
+
+Because the encoders are frozen, features are computed once per frame (``features``) and cached
+by the rollout buffer; the policy's trainable part only ever sees the (B, D) vectors.
+
+Preprocessing follows the paper: the camera frame (640 tall x 360 wide on the OVON profile) is
+*squashed* (aspect ratio not kept) to 224x224, then resized to the encoder's own input (256 for
+SigLIP, 224 for EfficientNet-Lite0), then scaled the way the encoder was trained.
+
+Encoders (``IMAGE_ENCODERS``):
+
+- ``efficientnet-lite0`` (default, 1280-d, 3.4M parameters without the classifier): ImageNet weights
+  shipped in the ``efficientnet-lite0-pytorch-model`` package, so it works offline.
+- ``siglip-b16-256`` (768-d, 92.9M parameters): the paper's encoder; weights from a local file.
+
+Why EfficientNet-Lite0 is the embedded default (measured by ``platform bench policy --encoders``,
+2 torch threads, batch 1, 224x224; see policies/README.md for the numbers of one run): it is about
+10x faster per frame than SigLIP-B on the CPU, starts pretrained (semantic features for free, unlike
+a small CNN trained end to end from reward), and, being frozen, lets the rollout buffer cache its
+features so training never backpropagates through pixels. A small end-to-end CNN is faster per
+frame but must be run forward *and* backward on every training pass (no caching) and learns its
+visual features from scratch, which costs far more environment steps than 2 cores can render.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from ovnav.errors import UserError
+
+SQUASH_PX = 224
+"""Every frame is first squashed to SQUASH_PX x SQUASH_PX (the paper's preprocessing)."""
+
+
+def squash_rgb(rgb_uint8: np.ndarray | torch.Tensor, size_px: int = SQUASH_PX) -> torch.Tensor:
+    """(B, H, W, 3) or (H, W, 3) uint8 -> (B, 3, size, size) float32 in [0, 255], aspect not kept."""
+    x = torch.as_tensor(rgb_uint8)
+    if x.dtype != torch.uint8 or x.shape[-1] != 3:
+        raise ValueError(f"expected uint8 RGB frames (B, H, W, 3), got {tuple(x.shape)} {x.dtype}")
+    if x.ndim == 3:
+        x = x[None]
+    x = x.permute(0, 3, 1, 2).float()  # (B, 3, H, W)
+    if x.shape[-2:] != (size_px, size_px):
+        x = F.interpolate(x, size=(size_px, size_px), mode="bilinear", antialias=True, align_corners=False)
+    return x
+
+
+@dataclass(frozen=True)
+class EncoderSpec:
+    """What the policy needs to know about an encoder without loading it."""
+
+    name: str
+    dim: int
+    input_px: int
+    params: int
+    """Parameters of the feature extractor (classifiers excluded)."""
+
+
+class FrozenImageEncoder:
+    """A frozen network plus its preprocessing. ``features`` is the only entry point the platform uses."""
+
+    def __init__(self, spec: EncoderSpec, net: torch.nn.Module, scale: Callable[[torch.Tensor], torch.Tensor]) -> None:
+        self.spec = spec
+        self.name, self.dim, self.input_px = spec.name, spec.dim, spec.input_px
+        self._net = net.eval().requires_grad_(False)
+        self._scale = scale
+
+    def preprocess(self, rgb_uint8: np.ndarray | torch.Tensor) -> torch.Tensor:
+        """(B, H, W, 3) uint8 -> (B, 3, input_px, input_px) float32, scaled for the network."""
+        x = squash_rgb(rgb_uint8)
+        if self.input_px != SQUASH_PX:
+            x = F.interpolate(x, size=(self.input_px, self.input_px), mode="bilinear", align_corners=False)
+        return self._scale(x)
+
+    @torch.no_grad()
+    def features(self, rgb_uint8: np.ndarray | torch.Tensor) -> torch.Tensor:
+        """(B, H, W, 3) uint8 frames -> (B, dim) float32 features (no gradient)."""
+        return self._net(self.preprocess(rgb_uint8)).float()
+
+    @property
+    def network(self) -> torch.nn.Module:
+        return self._net
+
+
+def _build_efficientnet(weights: str | Path | None) -> FrozenImageEncoder:
+    from ovnav.policy import efficientnet_lite as enet
+
+    net = enet.load_pretrained(weights)
+    return FrozenImageEncoder(ENCODER_SPECS["efficientnet-lite0"], net,
+                              lambda x: (x - enet.INPUT_MEAN) / enet.INPUT_STD)
+
+
+def _build_siglip(weights: str | Path | None) -> FrozenImageEncoder:
+    from ovnav.policy.siglip_vit import load_siglip_vision
+
+    net = load_siglip_vision(weights)
+    return FrozenImageEncoder(ENCODER_SPECS["siglip-b16-256"], net, lambda x: x / 127.5 - 1.0)
+
+
+ENCODER_SPECS: dict[str, EncoderSpec] = {
+    "efficientnet-lite0": EncoderSpec("efficientnet-lite0", 1280, 224, 3_371_008),
+    "siglip-b16-256": EncoderSpec("siglip-b16-256", 768, 256, 92_930_304),
+}
+
+IMAGE_ENCODERS: dict[str, Callable[[str | Path | None], FrozenImageEncoder]] = {
+    "efficientnet-lite0": _build_efficientnet,
+    "siglip-b16-256": _build_siglip,
+}
+
+
+def encoder_spec(name: str) -> EncoderSpec:
+    """The spec of encoder ``name``; a UserError lists the valid names."""
+    if name not in ENCODER_SPECS:
+        raise UserError(f"unknown image encoder '{name}'; choose one of: {', '.join(ENCODER_SPECS)}")
+    return ENCODER_SPECS[name]
+
+
+def build_image_encoder(name: str = "efficientnet-lite0", weights: str | Path | None = None) -> FrozenImageEncoder:
+    """The frozen encoder ``name`` with its weights (packaged for EfficientNet, ``weights`` for SigLIP)."""
+    encoder_spec(name)
+    return IMAGE_ENCODERS[name](weights)

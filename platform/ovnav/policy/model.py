@@ -1,0 +1,210 @@
+"""The OVSegDT policy network: one token per time step, a causal transformer, linear heads.
+
+Per step t the token is the concatenation (method.md, "fusion: concatenation")
+
+    [ image feature (Di) | text-goal embedding (Dt) | previous-action embedding (32) | goal-mask feature (128) ]
+      frozen encoder,      precomputed per text,     7 entries (0 = start),          ResNet9-GN on the mask
+    -> Linear -> 512
+
+then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
+512-d output: actor Linear -> action logits (categorical), critic Linear -> value, and the auxiliary
+segmentation head -> 64x64 logits of the step's goal mask.
+
+The image encoder is not a submodule: it is frozen, so its features are computed once per frame
+(``ovnav.policy.image_encoder``) and passed in; the rollout buffer caches them.
+
+Shapes: B batch (or environments), T steps per chunk, A actions, C = d_model.
+"""
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from ovnav.policy.config import PolicyConfig, preset
+from ovnav.policy.mask_encoder import GoalMaskEncoder
+from ovnav.policy.seg_head import SegmentationHead
+from ovnav.policy.transformer import CausalTransformer
+
+
+@dataclass
+class PolicyOutput:
+    logits: torch.Tensor
+    """(B, T, A) action logits."""
+    values: torch.Tensor
+    """(B, T) state values."""
+    hidden: torch.Tensor
+    """(B, T, C) transformer outputs (after the final RMSNorm)."""
+    seg_logits: torch.Tensor | None
+    """(B, T, 64, 64) goal-mask logits, or None when not requested."""
+
+
+def attention_allowed(positions: torch.Tensor, context: int, valid: torch.Tensor | None = None,
+                      segment_ids: torch.Tensor | None = None) -> torch.Tensor:
+    """Which key each query may attend to: (B, T, T) bool [query, key].
+
+    Causal by order in the chunk and limited to the last ``context`` steps (a query sees itself and
+    the ``context - 1`` tokens before it), within the same segment (episode) when ``segment_ids``
+    (B, T) is given, and never to padded keys (``valid`` (B, T) False) other than itself.
+    """
+    b, t = positions.shape
+    i = torch.arange(t, device=positions.device)
+    allowed = (i[None, :] <= i[:, None]) & (i[None, :] > i[:, None] - context)  # (T, T)
+    allowed = allowed.expand(b, t, t)
+    if segment_ids is not None:
+        allowed = allowed & (segment_ids[:, :, None] == segment_ids[:, None, :])
+    if valid is not None:
+        allowed = allowed & (valid[:, None, :] | torch.eye(t, dtype=torch.bool, device=positions.device))
+    return allowed
+
+
+class OVSegDT(nn.Module):
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        self.cfg = cfg.validate()
+        self.goal_mask_encoder = GoalMaskEncoder(cfg.mask_stages, cfg.mask_dim)
+        self.prev_action_embedding = nn.Embedding(cfg.prev_action_tokens, cfg.prev_action_dim)
+        self.fusion = nn.Linear(cfg.token_dim, cfg.d_model)
+        self.transformer = CausalTransformer(cfg.d_model, cfg.n_layers, cfg.n_heads, cfg.mlp_hidden,
+                                             cfg.rope_base, cfg.norm_eps)
+        self.actor = nn.Linear(cfg.d_model, cfg.n_actions)
+        self.critic = nn.Linear(cfg.d_model, 1)
+        self.seg_head = SegmentationHead(cfg.d_model, cfg.seg_channels)
+        nn.init.orthogonal_(self.actor.weight, gain=0.01)
+        nn.init.zeros_(self.actor.bias)
+        nn.init.orthogonal_(self.critic.weight, gain=1.0)
+        nn.init.zeros_(self.critic.bias)
+
+    def tokens(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
+               goal_mask: torch.Tensor) -> torch.Tensor:
+        """Fuse one step's inputs; every argument has the same leading dims L (e.g. (B, T) or (N,)).
+
+        image_features (*L, Di) float; text (*L, Dt) float; prev_action (*L,) long tokens in
+        [0, 7); goal_mask (*L, 224, 224) float or uint8 -> (*L, C).
+        """
+        lead = prev_action.shape
+        mask_feature = self.goal_mask_encoder(goal_mask.reshape(-1, *goal_mask.shape[-2:]))  # (prod L, 128)
+        token = torch.cat([
+            image_features.float(),
+            text.float(),
+            self.prev_action_embedding(prev_action.long()),
+            mask_feature.view(*lead, -1),
+        ], dim=-1)  # (*L, Di + Dt + 32 + 128)
+        return self.fusion(token)
+
+    def forward(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
+                goal_mask: torch.Tensor, positions: torch.Tensor, valid: torch.Tensor | None = None,
+                segment_ids: torch.Tensor | None = None, with_seg: bool = True) -> PolicyOutput:
+        """A chunk of steps at once (training, or the full-window reference of inference).
+
+        image_features (B, T, Di); text (B, T, Dt) or (B, Dt) (one goal per chunk); prev_action
+        (B, T) long; goal_mask (B, T, 224, 224) float/uint8; positions (B, T) long, contiguous per
+        episode (the trainer adds a random offset in [0, 500 - T]); valid (B, T) bool, False =
+        padding; segment_ids (B, T) long, tokens attend only within their segment (episode).
+        """
+        b, t = prev_action.shape
+        if text.dim() == 2:
+            text = text[:, None, :].expand(b, t, -1)
+        x = self.tokens(image_features, text, prev_action, goal_mask)  # (B, T, C)
+        allowed = attention_allowed(positions, self.cfg.context, valid, segment_ids)
+        hidden = self.transformer(x, positions.long(), allowed)  # (B, T, C)
+        seg = self.seg_logits(hidden) if with_seg else None
+        return PolicyOutput(self.actor(hidden), self.critic(hidden)[..., 0], hidden, seg)
+
+    def seg_logits(self, hidden: torch.Tensor) -> torch.Tensor:
+        """(*L, C) -> (*L, 64, 64) goal-mask logits."""
+        out = self.seg_head(hidden.reshape(-1, hidden.shape[-1]))
+        return out.view(*hidden.shape[:-1], *out.shape[-2:])
+
+    def empty_window(self, n_envs: int, device: torch.device | str = "cpu",
+                     dtype: torch.dtype = torch.float32) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """An empty per-environment step cache: tokens (N, context, C), positions (N, context) long,
+        valid (N, context) bool (all False)."""
+        w, c = self.cfg.context, self.cfg.d_model
+        return (torch.zeros(n_envs, w, c, device=device, dtype=dtype),
+                torch.zeros(n_envs, w, dtype=torch.long, device=device),
+                torch.zeros(n_envs, w, dtype=torch.bool, device=device))
+
+    def step(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
+             goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor, token_positions: torch.Tensor,
+             valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """One step for N environments; exactly the chunk forward over each one's last ``context`` steps.
+
+        Only the new step is encoded (mask encoder + fusion: the expensive, per-step part); its
+        token goes into ring slot ``position % context`` of the cache, and the transformer attends
+        over the cached tokens with their true position ids, causally by position. A pure function
+        of its inputs (exported to ONNX as is).
+
+        image_features (N, Di); text (N, Dt); prev_action (N,) long; goal_mask (N, 224, 224);
+        positions (N,) long = each environment's step index in its episode; tokens, token_positions,
+        valid as from ``empty_window`` (valid cleared where a new episode starts).
+        Returns logits (N, A), values (N,), tokens, token_positions, valid.
+        """
+        x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
+        positions = positions.long()
+        window = tokens.shape[1]
+        slot = torch.nn.functional.one_hot(positions % window, window)  # (N, W)
+        here = slot.bool()
+        tokens = torch.where(here[:, :, None], x[:, None, :], tokens)  # (N, W, C)
+        token_positions = torch.where(here, positions[:, None], token_positions)  # (N, W)
+        valid = valid | here
+        query, key = token_positions[:, :, None], token_positions[:, None, :]
+        allowed = valid[:, None, :] & (key <= query) & (key > query - self.cfg.context)  # (N, W, W)
+        slots = torch.arange(window, device=x.device)
+        allowed = allowed | (slots[:, None] == slots[None, :])  # a query always sees itself
+        hidden = self.transformer(tokens, token_positions, allowed)  # (N, W, C)
+        h = (hidden * slot[:, :, None].to(hidden.dtype)).sum(dim=1)  # (N, C): the current step's output
+        return self.actor(h), self.critic(h)[:, 0], tokens, token_positions, valid
+
+    def empty_kv_cache(self, n_envs: int, device: torch.device | str = "cpu",
+                       dtype: torch.dtype = torch.float32) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Zeroed KV cache: k, v (L, N, H, context, D) and valid (N, context) bool."""
+        t = self.transformer
+        shape = (len(t.layers), n_envs, t.n_heads, self.cfg.context, t.head_dim)
+        return (torch.zeros(shape, device=device, dtype=dtype), torch.zeros(shape, device=device, dtype=dtype),
+                torch.zeros(n_envs, self.cfg.context, dtype=torch.bool, device=device))
+
+    def step_kv(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
+                goal_mask: torch.Tensor, positions: torch.Tensor, k_cache: torch.Tensor, v_cache: torch.Tensor,
+                valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """One step against a per-layer sliding-window KV cache (the usual LLM decoding cache).
+
+        Cheaper than ``step`` (one query per layer), and identical to it for the first ``context``
+        steps of an episode. Once the window slides it is *not* the chunk forward over the last
+        ``context`` steps: layer >= 1 keys cached earlier carry history from before the window, so
+        the receptive field grows to n_layers x (context - 1) steps, which training chunks never
+        show. Arguments as ``step`` with k/v_cache, valid from ``empty_kv_cache``.
+        """
+        x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
+        hidden, k_cache, v_cache, valid = self.transformer.step(x, positions.long(), k_cache, v_cache, valid)
+        return self.actor(hidden), self.critic(hidden)[:, 0], k_cache, v_cache, valid
+
+
+def build_policy(cfg: PolicyConfig | str) -> OVSegDT:
+    """A randomly initialised network from a config or a preset name (``ovsegdt-siglip``, ``cpu-small`` ...)."""
+    return OVSegDT(preset(cfg) if isinstance(cfg, str) else cfg)
+
+
+COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "transformer", "actor", "critic", "seg_head")
+
+
+def parameter_counts(cfg: PolicyConfig | str) -> dict:
+    """Parameters per component, counted on the meta device (nothing allocated).
+
+    The frozen image encoder is counted from its spec; the text encoder is not part of the policy
+    (its embeddings are precomputed per vocabulary word).
+    """
+    cfg = preset(cfg) if isinstance(cfg, str) else cfg.validate()
+    from ovnav.policy.image_encoder import encoder_spec
+
+    with torch.device("meta"):
+        net = OVSegDT(cfg)
+    components = {name: sum(p.numel() for p in getattr(net, name).parameters()) for name in COMPONENTS}
+    image = encoder_spec(cfg.image_encoder).params
+    trainable = sum(components.values())
+    return {
+        "components": {f"image_encoder ({cfg.image_encoder}, frozen)": image, **components},
+        "trainable": trainable,
+        "frozen": image,
+        "total": trainable + image,
+    }
