@@ -36,7 +36,7 @@ from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
 from ovnav.nav.teachers import PrivilegedState, Teacher, build_teacher
 from ovnav.scenes.labels import label_model
 from ovnav.scenes.library import resolve_scene
-from ovnav.scenes.vocabulary import category_id
+from ovnav.scenes.vocabulary import VOCABULARY, category_id
 from ovnav.sim.actions import NAV_ACTIONS, Action, prev_action_token
 from ovnav.sim.camera import CameraProfile, profile
 
@@ -64,10 +64,12 @@ class EnvConfig:
 
 
 def embed_goal_texts(texts: list[str], encoder_name: str) -> dict[str, np.ndarray]:
-    """Text -> (D,) float32 embedding, each distinct text encoded once."""
+    """Text -> (D,) float32 embedding for ``texts`` and every vocabulary name and synonym, each
+    distinct text encoded once (the per-vocabulary cache the env and its workers share)."""
     from ovnav.policy.text_encoder import build_text_encoder
 
-    unique = sorted(set(texts))
+    vocabulary_texts = [t for c in VOCABULARY for t in (c.name, *c.synonyms)]
+    unique = sorted(set(texts) | set(vocabulary_texts))
     vectors = build_text_encoder(encoder_name).encode(unique)
     return {t: np.asarray(v, np.float32) for t, v in zip(unique, vectors)}
 
@@ -89,7 +91,7 @@ class _Scene:
 class ObjectNavEnv(gym.Env):
     """Object-goal navigation episodes from a file, in the MuJoCo world (see the module docstring)."""
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(self, config: EnvConfig, episodes: list[Episode] | None = None,
                  goal_embeddings: dict[str, np.ndarray] | None = None, world_seed: int = 0):
@@ -101,8 +103,10 @@ class ObjectNavEnv(gym.Env):
         if config.image_size_px is not None:
             cam = cam.with_resolution(*config.image_size_px)
         self.camera: CameraProfile = cam
-        self.goal_embeddings = goal_embeddings or embed_goal_texts(
-            [e.goal_text for e in self.episodes], config.text_encoder)
+        texts = [e.goal_text for e in self.episodes]
+        if goal_embeddings is None or any(t not in goal_embeddings for t in texts):
+            goal_embeddings = {**(goal_embeddings or {}), **embed_goal_texts(texts, config.text_encoder)}
+        self.goal_embeddings = goal_embeddings
         dim = len(next(iter(self.goal_embeddings.values())))
         h, w = cam.height_px, cam.width_px
         self.observation_space = gym.spaces.Dict({
@@ -234,7 +238,7 @@ class ObjectNavEnv(gym.Env):
         obs = {
             "rgb": frame.rgb,
             "goal_mask": mask,
-            "goal_embedding": self.goal_embeddings[self.episode.goal_text],
+            "goal_embedding": self.goal_embeddings[self.episode.goal_text].copy(),
             "prev_action": prev_action_token(action),
             "goal_text": self.episode.goal_text,
         }

@@ -1,0 +1,118 @@
+"""The environment: Gymnasium's checker, seeded determinism, success radius, collisions, SPL, and a
+shortest-path episode succeeding in a shipped scene."""
+
+import math
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.env import EnvConfig, ObjectNavEnv
+from ovnav.nav.generate import GenerateConfig, generate
+from ovnav.nav.teachers import build_teacher
+from ovnav.sim.actions import Action
+
+SMALL = (90, 160)  # width, height: the ovon aspect at a sixteenth of the pixels
+
+
+def _env(path, embeddings, episodes=None, **kwargs):
+    config = EnvConfig(episodes=str(path), image_size_px=kwargs.pop("image_size_px", SMALL), **kwargs)
+    return ObjectNavEnv(config, episodes=episodes, goal_embeddings=embeddings)
+
+
+def test_gymnasium_env_checker(two_rooms_episodes, embeddings):
+    env = _env(two_rooms_episodes[0], embeddings)
+    try:
+        check_env(env, skip_render_check=True)
+        obs, info = env.reset(seed=0)
+        assert obs["rgb"].shape == (160, 90, 3) and obs["goal_mask"].shape == (160, 90)
+        assert obs["goal_embedding"].shape == (384,) and obs["prev_action"] == 0
+        assert {"distance_to_goal_m", "success", "spl", "collisions", "episode_id"} <= set(info)
+    finally:
+        env.close()
+
+
+def test_seeded_steps_are_deterministic(two_rooms_episodes, embeddings):
+    actions = [Action.TURN_LEFT, Action.MOVE_FORWARD, Action.MOVE_FORWARD, Action.TURN_RIGHT, Action.MOVE_FORWARD]
+    runs = []
+    for _ in range(2):
+        env = _env(two_rooms_episodes[0], embeddings)
+        obs, info = env.reset(seed=5)
+        trace = [(info["episode_id"], obs["rgb"].copy(), obs["goal_mask"].copy())]
+        for a in actions:
+            obs, reward, _, _, info = env.step(a)
+            trace.append((reward, info["distance_to_goal_m"], env.privileged_state().pose, obs["rgb"].copy()))
+        runs.append(trace)
+        env.close()
+    for a, b in zip(*runs):
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+
+
+def _single_viewpoint_episode(template, xy):
+    gs = episode_io.GoalSet(template.scene, "vase", ("obj:vase:0",), (np.array([xy]),))
+    return episode_io.Episode("radius", gs, "vase", (-1.5, -0.5), 0.0, 1.0, "val_unseen")
+
+
+@pytest.mark.parametrize("offset_m, success", [(0.24, True), (0.26, False)])
+def test_success_radius(two_rooms_episodes, embeddings, offset_m, success):
+    episode = _single_viewpoint_episode(two_rooms_episodes[1][0], (-1.5 + offset_m, -0.5))
+    env = _env(two_rooms_episodes[0], embeddings, episodes=[episode])
+    try:
+        env.reset(seed=0)
+        _, reward, terminated, truncated, info = env.step(Action.STOP)
+        assert terminated and not truncated
+        assert info["success"] is success
+        assert info["reward_terms"]["success"] == (5.0 if success else 0.0)
+        assert info["spl"] == (1.0 if success else 0.0)  # no path: l_path 0 <= l_opt
+    finally:
+        env.close()
+
+
+def test_blocked_forward_moves_are_collisions(two_rooms_episodes, embeddings):
+    # start 0.25 m west of the divider's west face (x = -0.05), facing it: the next move is blocked
+    gs = two_rooms_episodes[1][0].goal_set
+    episode = episode_io.Episode("wall", gs, "vase", (-0.30, -0.5), 0.0, 4.0, "val_unseen")
+    env = _env(two_rooms_episodes[0], embeddings, episodes=[episode])
+    try:
+        env.reset(seed=0)
+        collided, terms = [], []
+        for a in [Action.MOVE_FORWARD, Action.MOVE_FORWARD, Action.TURN_LEFT, Action.MOVE_FORWARD]:
+            _, reward, _, _, info = env.step(a)
+            collided.append(info["collided"])
+            terms.append(info["reward_terms"])
+            assert reward == pytest.approx(sum(info["reward_terms"].values()))
+        assert collided[:3] == [True, True, False]  # a turn never counts
+        assert info["collisions"] == sum(collided)
+        assert [t["collision"] for t in terms[:3]] == [-0.003, -0.003, 0.0]
+        assert env.privileged_state().pose[0] < -0.05 - 0.17 + 0.01  # the robot did not pass the wall
+    finally:
+        env.close()
+
+
+def test_shortest_path_succeeds_in_a_shipped_scene(tmp_path, embeddings):
+    episodes = generate(["studio"], GenerateConfig(split="train", n=1, seed=3, min_distance_m=2.0))
+    path = episode_io.save(tmp_path / "studio.json", episodes, "train")
+    env = _env(path, embeddings, teacher="shortest-path", image_size_px=None)
+    try:
+        obs, info = env.reset(seed=0)
+        assert obs["rgb"].shape == (640, 360, 3)
+        rewards = []
+        while True:
+            obs, reward, terminated, truncated, info = env.step(info["teacher_action"])
+            rewards.append(reward)
+            if terminated or truncated:
+                break
+        assert terminated and info["success"]
+        assert info["spl"] == pytest.approx(min(1.0, episodes[0].geodesic_distance_m / info["path_m"]))
+        assert info["spl"] > 0.85 and info["collisions"] == 0
+        assert rewards[-1] > 5.0 - 0.001 - 1e-9
+    finally:
+        env.close()
+
+
+def test_random_teacher_is_seeded(two_rooms_episodes):
+    a, b = build_teacher("random", seed=4), build_teacher("random", seed=4)
+    assert [a.act(None) for _ in range(20)] == [b.act(None) for _ in range(20)]
+    assert math.isfinite(two_rooms_episodes[1][0].geodesic_distance_m)

@@ -1,0 +1,63 @@
+"""Episode generation: seeded determinism, solvability, the categories and texts of each split."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ovnav.cli import main
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.generate import GenerateConfig, generate, scene_grid
+from ovnav.nav.geodesic import cells_of_points
+from ovnav.scenes import vocabulary
+
+
+def test_same_seed_same_episodes(two_rooms):
+    a = generate([str(two_rooms)], GenerateConfig(split="val_unseen", n=5, seed=7))
+    b = generate([str(two_rooms)], GenerateConfig(split="val_unseen", n=5, seed=7))
+    c = generate([str(two_rooms)], GenerateConfig(split="val_unseen", n=5, seed=8))
+    assert episode_io.to_dict(a, "val_unseen") == episode_io.to_dict(b, "val_unseen")
+    assert episode_io.to_dict(a, "val_unseen") != episode_io.to_dict(c, "val_unseen")
+
+
+def test_every_episode_is_solvable(two_rooms_episodes):
+    _, episodes = two_rooms_episodes
+    scene = episodes[0].scene
+    grid, graph = scene_grid(scene)
+    for ep in episodes:
+        assert grid.is_navigable(*ep.start_xy_m)
+        viewpoints = ep.goal_set.all_viewpoints_xy_m()
+        assert all(grid.is_navigable(x, y) for x, y in viewpoints)
+        field = graph.distance_field(cells_of_points(grid, viewpoints))
+        d = field[grid.world_to_cell(*ep.start_xy_m)]
+        assert math.isfinite(d) and d == pytest.approx(ep.geodesic_distance_m, abs=1e-3)
+        assert ep.geodesic_distance_m >= 2.5  # the fixture's minimum
+    # the goals sit in the east room: every path goes through the doorway, so it is longer than straight
+    ep = episodes[0]
+    straight = np.hypot(*(ep.goal_set.all_viewpoints_xy_m() - ep.start_xy_m).T).min()
+    assert ep.geodesic_distance_m >= straight - 1e-6
+
+
+def test_split_categories_and_texts(two_rooms):
+    unseen = generate([str(two_rooms)], GenerateConfig(split="val_unseen", n=8, seed=1))
+    assert {e.goal_set.category for e in unseen} <= {"vase", "fan"}
+    assert all(vocabulary.by_key(e.goal_set.category).split == "unseen" for e in unseen)
+    assert all(e.goal_text == e.goal_set.category for e in unseen)
+    train = generate([str(two_rooms)], GenerateConfig(split="train", n=8, seed=1))
+    assert {e.goal_set.category for e in train} <= {"sofa", "chair"}
+    synonyms = generate([str(two_rooms)], GenerateConfig(split="val_seen_synonyms", n=8, seed=1))
+    for e in synonyms:
+        category = vocabulary.by_key(e.goal_set.category)
+        assert e.goal_text in category.synonyms and e.goal_text != category.name
+        assert vocabulary.resolve(e.goal_text) == category
+
+
+def test_cli_generate_and_disjoint_scenes(two_rooms, tmp_path, capsys):
+    out = tmp_path / "train.json.gz"
+    assert main(["episodes", "generate", "--scenes", str(two_rooms), "--split", "train", "--n", "3",
+                 "--out", str(out)]) == 0
+    assert len(episode_io.load(out)) == 3
+    assert main(["episodes", "generate", "--scenes", str(two_rooms), "--split", "val_seen", "--n", "3",
+                 "--out", str(tmp_path / "val.json"), "--disjoint-from", str(out)]) == 2
+    assert "are used there too" in capsys.readouterr().err
+    assert not (tmp_path / "val.json").exists()

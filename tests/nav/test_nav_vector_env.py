@@ -1,0 +1,41 @@
+"""The vectorised env: 2 spawned workers, batched observations, auto reset, restart of a killed worker."""
+
+import os
+import signal
+
+import numpy as np
+
+from ovnav.nav.env import EnvConfig
+from ovnav.nav.vector_env import VectorObjectNavEnv, teacher_actions
+
+
+def test_two_workers_batch_autoreset_and_restart(two_rooms_episodes, embeddings):
+    config = EnvConfig(episodes=str(two_rooms_episodes[0]), image_size_px=(90, 160), teacher="shortest-path")
+    envs = VectorObjectNavEnv(config, n_envs=2, seed=0, goal_embeddings=embeddings)
+    try:
+        obs, infos = envs.reset()
+        assert obs["rgb"].shape == (2, 160, 90, 3) and obs["rgb"].dtype == np.uint8
+        assert obs["goal_mask"].shape == (2, 160, 90) and obs["goal_embedding"].shape == (2, 384)
+        assert obs["prev_action"].tolist() == [0, 0] and obs["goal_text"].shape == (2,)
+        labels = teacher_actions(infos)
+        assert labels.shape == (2,) and (labels >= 0).all()
+        # STOP ends both episodes at once; the workers reset by themselves
+        obs, rewards, terminated, truncated, infos = envs.step([0, 0])
+        assert terminated.all() and not truncated.any()
+        assert all("final_info" in i and i["step"] == 0 for i in infos)
+        assert obs["prev_action"].tolist() == [0, 0]
+        obs, rewards, terminated, truncated, infos = envs.step(teacher_actions(infos))
+        assert [i["step"] for i in infos] == [1, 1]
+
+        dead = envs.worker_pids[1]
+        os.kill(dead, signal.SIGKILL)
+        obs, rewards, terminated, truncated, infos = envs.step(teacher_actions(infos))
+        assert truncated.tolist() == [False, True]
+        assert "worker_restarted" in infos[1] and "worker_restarted" not in infos[0]
+        assert infos[0]["step"] == 2 and infos[1]["step"] == 0  # env 0 went on, env 1 started afresh
+        assert envs.worker_pids[1] != dead and len(envs.restart_log) == 1
+        obs, rewards, terminated, truncated, infos = envs.step(teacher_actions(infos))
+        assert [i["step"] for i in infos] == [3, 1]
+    finally:
+        envs.close()
+    assert envs.alive_workers == 0
