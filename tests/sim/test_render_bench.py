@@ -19,7 +19,9 @@ def test_bench_render_json_schema():
     assert isinstance(report["meets_targets"], bool)
     assert [(r["width_px"], r["height_px"]) for r in report["results"]] == [(64, 48)]
     for row in report["results"]:
-        for key in ("ours_fps", "raw_fps", "gl_floor_fps", "processes_total_fps"):
+        for key in ("ours_fps", "raw_fps", "gl_floor_fps", "processes_total_fps", "ours_cpu_ms_per_frame",
+                    "raw_cpu_ms_per_frame", "gl_floor_cpu_ms_per_frame", "processes_cpu_ms_per_frame"):
             assert row[key] > 0
         assert abs(row["ratio"] - row["ours_fps"] / row["raw_fps"]) < 1e-9
         assert abs(row["scaling"] - row["processes_total_fps"] / (2 * row["ours_fps"])) < 1e-9
+        assert abs(row["cpu_scaling"] - row["ours_cpu_ms_per_frame"] / row["processes_cpu_ms_per_frame"]) < 1e-9

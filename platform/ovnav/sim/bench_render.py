@@ -13,6 +13,11 @@ other processes hits them alike:
 Then --processes workers (spawned, each with its own GL context) run ``ours`` at once:
 ``scaling`` = their total frames/s / (N x the one-process frames/s) (target >= 0.9 on N free cores).
 
+Other processes on the machine lower every frames/s figure; the CPU milliseconds per frame (of the
+measuring process, all its threads) do not. ``cpu_ratio`` = raw / ours CPU per frame and
+``cpu_scaling`` = one-process / N-process CPU per frame (1.0: N processes cost no more per frame,
+so they scale with free cores) are the figures to read on a shared machine.
+
 Mesa's llvmpipe rasterises with a pool of threads, one per core, unless ``LP_NUM_THREADS`` says
 otherwise; N such processes on N cores then fight over the cores. --raster-threads 0 (the default
 here) rasterises in each process's own thread, the configuration for one renderer per core.
@@ -22,6 +27,7 @@ import argparse
 import multiprocessing
 import os
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -142,27 +148,33 @@ def _parse_resolutions(text: str) -> list[tuple[int, int]]:
     return sizes
 
 
-def _run_for(loop, seconds: float) -> tuple[int, float]:
-    """Call ``loop`` until ``seconds`` have passed; (frames, elapsed seconds)."""
-    frames, start = 0, time.perf_counter()
+@dataclass(frozen=True)
+class _Rate:
+    """Frames per wall-clock second, and CPU milliseconds (this process, all its threads) per frame."""
+
+    fps: float
+    cpu_ms_per_frame: float
+
+
+def _run_for(loop, seconds: float) -> tuple[int, float, float]:
+    """Call ``loop`` until ``seconds`` have passed; (frames, elapsed wall seconds, CPU seconds)."""
+    frames, start, start_cpu = 0, time.perf_counter(), time.process_time()
     while True:
         loop()
         frames += 1
         elapsed = time.perf_counter() - start
         if elapsed >= seconds:
-            return frames, elapsed
+            return frames, elapsed, time.process_time() - start_cpu
 
 
-def _interleaved_fps(setup: _Setup, seconds: float) -> dict[str, float]:
-    """Frames/s of every loop, measured in alternating blocks of ``BLOCK_S`` until each had ``seconds``."""
-    totals = {name: [0, 0.0] for name in setup.loops}
+def _interleaved_rates(setup: _Setup, seconds: float) -> dict[str, _Rate]:
+    """Every loop's rate, measured in alternating blocks of ``BLOCK_S`` until each had ``seconds``."""
+    totals = {name: np.zeros(3) for name in setup.loops}
     blocks = max(1, round(seconds / BLOCK_S))
     for _ in range(blocks):
         for name, loop in setup.loops.items():
-            frames, elapsed = _run_for(loop, seconds / blocks)
-            totals[name][0] += frames
-            totals[name][1] += elapsed
-    return {name: frames / elapsed for name, (frames, elapsed) in totals.items()}
+            totals[name] += _run_for(loop, seconds / blocks)
+    return {name: _Rate(frames / wall_s, 1000 * cpu_s / frames) for name, (frames, wall_s, cpu_s) in totals.items()}
 
 
 def _worker(scene_path: str, width_px: int, height_px: int, steps: int, seconds: float, barrier, results) -> None:
@@ -174,15 +186,15 @@ def _worker(scene_path: str, width_px: int, height_px: int, steps: int, seconds:
     try:
         setup.warm_up(["ours"])
         barrier.wait()
-        frames, elapsed = _run_for(setup.loops["ours"], seconds)
-        results.put(frames / elapsed)
+        frames, wall_s, cpu_s = _run_for(setup.loops["ours"], seconds)
+        results.put((frames / wall_s, 1000 * cpu_s / frames))
     finally:
         setup.close()
 
 
-def _multi_process_fps(processes: int, scene_path: str, width_px: int, height_px: int, steps: int,
-                       seconds: float) -> float:
-    """Total frames/s of ``processes`` spawned workers rendering at the same time."""
+def _multi_process_rate(processes: int, scene_path: str, width_px: int, height_px: int, steps: int,
+                       seconds: float) -> _Rate:
+    """Total frames/s of ``processes`` spawned workers rendering at once, and their mean CPU ms per frame."""
     context = multiprocessing.get_context("spawn")
     barrier, results = context.Barrier(processes), context.Queue()
     workers = [
@@ -198,7 +210,7 @@ def _multi_process_fps(processes: int, scene_path: str, width_px: int, height_px
             worker.join(timeout=30)
             if worker.is_alive():
                 worker.terminate()
-    return float(sum(rates))
+    return _Rate(sum(fps for fps, _ in rates), sum(cpu_ms for _, cpu_ms in rates) / len(rates))
 
 
 def _gl_renderer_name() -> str:
@@ -230,19 +242,25 @@ def run(args: argparse.Namespace) -> int:
         try:
             setup.warm_up()
             gl_renderer = _gl_renderer_name()
-            fps = _interleaved_fps(setup, args.seconds)
+            rate = _interleaved_rates(setup, args.seconds)
         finally:
             setup.close()
         if args.processes > 1:
-            total_fps = _multi_process_fps(args.processes, scene_path, width_px, height_px,
-                                           args.steps_per_frame, args.seconds)
+            many = _multi_process_rate(args.processes, scene_path, width_px, height_px,
+                                       args.steps_per_frame, args.seconds)
         else:
-            total_fps = fps["ours"]
+            many = rate["ours"]
+        ours, raw, floor = rate["ours"], rate["raw"], rate["gl_floor"]
         rows.append({
             "width_px": width_px, "height_px": height_px,
-            "ours_fps": fps["ours"], "raw_fps": fps["raw"], "gl_floor_fps": fps["gl_floor"],
-            "ratio": fps["ours"] / fps["raw"], "ratio_to_gl_floor": fps["ours"] / fps["gl_floor"],
-            "processes_total_fps": total_fps, "scaling": total_fps / (args.processes * fps["ours"]),
+            "ours_fps": ours.fps, "raw_fps": raw.fps, "gl_floor_fps": floor.fps,
+            "ratio": ours.fps / raw.fps, "ratio_to_gl_floor": ours.fps / floor.fps,
+            "processes_total_fps": many.fps, "scaling": many.fps / (args.processes * ours.fps),
+            "ours_cpu_ms_per_frame": ours.cpu_ms_per_frame, "raw_cpu_ms_per_frame": raw.cpu_ms_per_frame,
+            "gl_floor_cpu_ms_per_frame": floor.cpu_ms_per_frame,
+            "processes_cpu_ms_per_frame": many.cpu_ms_per_frame,
+            "cpu_ratio": raw.cpu_ms_per_frame / ours.cpu_ms_per_frame,
+            "cpu_scaling": ours.cpu_ms_per_frame / many.cpu_ms_per_frame,
         })
     result = {
         "benchmark": "render",
@@ -260,13 +278,23 @@ def run(args: argparse.Namespace) -> int:
         "targets": {"ratio": TARGET_RATIO, "scaling": TARGET_SCALING},
         "meets_targets": all(r["ratio"] >= TARGET_RATIO and r["scaling"] >= TARGET_SCALING for r in rows),
     }
-    lines = [f"render benchmark: {os.path.basename(scene_path)}, {backend.name} ({gl_renderer}), "
-             f"{args.steps_per_frame} physics steps + RGB + segmentation per frame, load {load_1min:.2f} before"]
-    lines.append(f"{'size':>9} {'ours':>8} {'raw':>8} {'floor':>8} {'ratio':>6} {'N procs':>9} {'scaling':>8}")
-    for r in rows:
-        lines.append(f"{r['width_px']:>4}x{r['height_px']:<4} {r['ours_fps']:>8.1f} {r['raw_fps']:>8.1f} "
-                     f"{r['gl_floor_fps']:>8.1f} {r['ratio']:>6.2f} {r['processes_total_fps']:>9.1f} {r['scaling']:>8.2f}")
-    lines.append(f"frames/s; ratio = ours/raw (target >= {TARGET_RATIO}); scaling = {args.processes} procs / "
-                 f"({args.processes} x 1 proc) (target >= {TARGET_SCALING})")
-    emit(result, args.json, "\n".join(lines))
+    emit(result, args.json, _table(result))
     return 0
+
+
+def _table(result: dict) -> str:
+    """The human-readable report."""
+    n = result["processes"]
+    lines = [f"render benchmark: {os.path.basename(result['scene'])}, {result['gl_backend']} ({result['gl_renderer']}), "
+             f"{result['steps_per_frame']} physics steps + RGB + segmentation per frame, "
+             f"LP_NUM_THREADS={result['raster_threads']}, load {result['load_average_1min_before']:.2f} before",
+             f"{'size':>9} {'ours':>7} {'raw':>7} {'floor':>7} {'ratio':>6} {f'{n} procs':>8} {'scaling':>8}"
+             f" | cpu ms/frame: {'ours':>6} {'raw':>6} {f'{n} procs':>8}"]
+    for r in result["results"]:
+        lines.append(f"{r['width_px']:>4}x{r['height_px']:<4} {r['ours_fps']:>7.1f} {r['raw_fps']:>7.1f} "
+                     f"{r['gl_floor_fps']:>7.1f} {r['ratio']:>6.2f} {r['processes_total_fps']:>8.1f} "
+                     f"{r['scaling']:>8.2f} |               {r['ours_cpu_ms_per_frame']:>6.2f} "
+                     f"{r['raw_cpu_ms_per_frame']:>6.2f} {r['processes_cpu_ms_per_frame']:>8.2f}")
+    lines.append(f"frames/s; ratio = ours/raw (target >= {TARGET_RATIO}); scaling = {n} procs / ({n} x 1 proc) "
+                 f"(target >= {TARGET_SCALING}, needs {n} free cores)")
+    return "\n".join(lines)
