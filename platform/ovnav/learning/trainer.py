@@ -55,10 +55,12 @@ class Trainer:
     """Trains ``agent`` (a ``TrainablePolicy``) on ``venv`` with ``config``; see module docstring."""
 
     def __init__(self, config: TrainConfig, agent, venv: VectorEnv, run_dir: Path, ctx: D.DistContext,
-                 resume: bool = False, progress: bool = True, on_update: Callable[[dict], None] | None = None):
+                 resume: bool = False, progress: bool = True, on_update: Callable[[dict], None] | None = None,
+                 policy_metadata: dict | None = None):
         self.config, self.agent, self.venv, self.ctx = config.validate(), agent, venv, ctx
         self.run_dir = Path(run_dir)
         self.progress, self.on_update = progress and ctx.is_main, on_update
+        self.policy_metadata = dict(policy_metadata or {})
         n, t = venv.num_envs, config.rollout_steps
         self.storage = RolloutStorage(t, n)
         self.params = [p for p in agent.network.parameters() if p.requires_grad]
@@ -244,9 +246,9 @@ class Trainer:
         if self.ctx.is_main:
             ckpt.write_atomic(payload, self.run_dir / ckpt.CHECKPOINT_NAME)
             if final and hasattr(self.agent, "save_policy"):
-                self.agent.network.load_state_dict(payload["network"])
-                self.agent.save_policy(self.run_dir / "policy", {"env_steps": payload["counters"]["env_steps"],
-                                                                 "algo": self.config.algo})
+                self.agent.save_policy(self.run_dir / "policy", {
+                    **self.policy_metadata, "env_steps": payload["counters"]["env_steps"],
+                    "algorithm": self.config.algo, "updates": payload["counters"]["update"]})
         D.barrier(self.ctx)
 
     def _resume(self) -> None:

@@ -1,0 +1,91 @@
+"""OVSegDT as a ``TrainablePolicy``: the frozen image encoder, the network and its step cache.
+
+Per frame (``frame_inputs``, once, stored in the rollout): the frozen encoder's features (N, Di),
+the goal mask resized to ``mask_px`` x ``mask_px`` uint8 by max-pooling (any goal pixel in a cell
+keeps it, so small far objects survive), the goal embedding (N, Dt) and the previous-action token.
+With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
+GT mask, else it is the input mask (method.md, "Segmentation head").
+
+Acting uses ``OVSegDT.step`` (the window cache), which equals the chunk forward over the last
+``context`` steps with true position ids: the same computation training chunks see.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from ovnav.policy.config import PolicyConfig, preset
+from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder
+from ovnav.policy.model import OVSegDT
+from ovnav.policy.seg_head import seg_loss
+
+
+def resize_mask(mask: np.ndarray | torch.Tensor, size_px: int) -> torch.Tensor:
+    """(N, H, W) 0/1 masks -> (N, size, size) uint8; a cell is 1 when any pixel it covers is 1."""
+    m = torch.as_tensor(np.asarray(mask)).to(torch.float32)
+    if m.shape[-2:] == (size_px, size_px):
+        return m.to(torch.uint8)
+    return F.adaptive_max_pool2d(m[:, None], (size_px, size_px))[:, 0].to(torch.uint8)
+
+
+class OVSegDTAgent:
+    """Wraps an ``OVSegDT`` network and its frozen image encoder for the trainer."""
+
+    def __init__(self, config: PolicyConfig | str, encoder: FrozenImageEncoder | None = None,
+                 encoder_weights: str | None = None, device: torch.device | str = "cpu"):
+        self.policy_config = preset(config) if isinstance(config, str) else config.validate()
+        self.preset_name = config if isinstance(config, str) else None
+        self.device = torch.device(device)
+        self.network = OVSegDT(self.policy_config).to(self.device).eval()
+        self.encoder = encoder or build_image_encoder(self.policy_config.image_encoder, encoder_weights)
+        self.encoder.network.to(self.device)
+        self.num_actions = self.policy_config.n_actions
+
+    def frame_inputs(self, obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
+        cfg = self.policy_config
+        inputs = {
+            "image": self.encoder.features(torch.as_tensor(np.asarray(obs["rgb"])).to(self.device)).cpu(),
+            "mask": resize_mask(obs["goal_mask"], cfg.mask_px),
+            "text": torch.as_tensor(np.asarray(obs["goal_embedding"]), dtype=torch.float32),
+            "prev_action": torch.as_tensor(np.asarray(obs["prev_action"]), dtype=torch.long),
+        }
+        if "seg_target" in obs:
+            inputs["seg_target"] = resize_mask(obs["seg_target"], cfg.mask_px)
+        return inputs
+
+    def initial_state(self, num_envs: int) -> dict[str, torch.Tensor]:
+        tokens, positions, valid = self.network.empty_window(num_envs, self.device)
+        return {"tokens": tokens, "positions": positions, "valid": valid}
+
+    @torch.no_grad()
+    def act(self, inputs, episode_step, state):
+        d = self.device
+        fresh = (episode_step == 0).to(d)
+        valid = state["valid"] & ~fresh[:, None]
+        logits, values, tokens, positions, valid = self.network.step(
+            inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d), inputs["mask"].to(d),
+            episode_step.to(d), state["tokens"], state["positions"], valid)
+        return logits.cpu(), values.cpu(), {"tokens": tokens, "positions": positions, "valid": valid}
+
+    def forward_chunks(self, inputs, position_ids, valid):
+        d = self.device
+        out = self.network(inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d),
+                           inputs["mask"].to(d), position_ids.to(d), valid.to(d), with_seg=True)
+        v = valid.to(d)
+        target = inputs.get("seg_target", inputs["mask"]).to(d)
+        cfg = self.policy_config
+        seg = seg_loss(out.seg_logits[v], target[v], cfg.seg_points, cfg.seg_oversample, cfg.seg_importance)
+        return out.logits.cpu(), out.values.cpu(), seg.cpu()
+
+    def save_policy(self, out_dir: Path, metadata: dict) -> Path:
+        """The network as a policy checkpoint (``ovnav.policy.checkpoint``: safetensors + JSON).
+
+        ``metadata`` needs ``env_steps``; ``data`` (what it was trained on) and the rest are stored as given.
+        """
+        from ovnav.policy.checkpoint import save_checkpoint
+
+        extra = dict(metadata)
+        steps, data = int(extra.pop("env_steps")), str(extra.pop("data", ""))
+        return save_checkpoint(out_dir, self.network, steps=steps, data=data, **extra)

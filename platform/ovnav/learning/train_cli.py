@@ -1,0 +1,150 @@
+"""Train an OVSegDT policy with EALM, PPO, DAgger or a baseline schedule (checkpointed, resumable).
+
+    platform train --algo ealm --config cpu-small --envs 4 --steps 200000 --episodes train.json.gz --out runs/ealm
+    platform train --out runs/ealm --resume                  # continue exactly where the last checkpoint left off
+    torchrun --nproc-per-node 2 $(which platform) train ...  # DDP: each rank its own envs, rank 0 writes
+
+The run directory holds ``config.json`` (the resolved config), ``metrics.csv`` and TensorBoard
+events (``tb/``), ``checkpoint.pt`` (every --checkpoint-every updates and at exit, atomic) and, at
+the end, ``policy/`` (safetensors weights + config, loadable by ``platform eval --policy``).
+SIGINT/SIGTERM save and exit; a SIGKILL loses at most --checkpoint-every updates.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from ovnav.errors import UserError
+from ovnav.learning.config import (ALGOS, TrainConfig, add_config_arguments, config_overrides, load_config,
+                                   save_config)
+
+CONFIG_JSON = "config.json"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", required=True, type=Path, help="run directory (created)")
+    parser.add_argument("--algo", choices=ALGOS, default=None, help="training algorithm (default: ealm)")
+    parser.add_argument("--config", default=None, help="policy preset of ovnav.policy.config (default: cpu-small)")
+    parser.add_argument("--envs", type=int, default=None, help="environments per rank (default: 40)")
+    parser.add_argument("--steps", type=int, default=None, help="total env steps over all ranks (default: 200M)")
+    parser.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    parser.add_argument("--episodes", type=Path, default=None, help="training episode file (platform episodes)")
+    parser.add_argument("--scenes", nargs="+", default=None,
+                        help="scenes to generate train episodes from into the run dir (when --episodes is absent)")
+    parser.add_argument("--n-episodes", type=int, default=200, help="episodes to generate with --scenes")
+    parser.add_argument("--camera", default="ovon", help="camera profile (ovon, zedx)")
+    parser.add_argument("--image-size", default=None, metavar="WxH",
+                        help="render at W x H pixels instead of the profile's (same FOV), e.g. 180x320")
+    parser.add_argument("--teacher", default="expert", help="teacher labelling states for DAgger (expert, shortest-path)")
+    parser.add_argument("--init", type=Path, default=None, help="start from this policy checkpoint directory")
+    parser.add_argument("--encoder-weights", default=None, help="local weights of the image encoder (SigLIP)")
+    parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
+    parser.add_argument("--threads", type=int, default=None, help="torch CPU threads per rank")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_config_arguments(parser, skip=("algo", "num_envs", "total_steps"))
+
+
+def _image_size(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError as err:
+        raise UserError(f"--image-size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 180x320") from err
+    if w < 16 or h < 16:
+        raise UserError(f"--image-size {text!r}: both sides must be at least 16 pixels")
+    return w, h
+
+
+def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
+    """The run's training config and settings: saved ones on --resume, overridden by given options."""
+    overrides = config_overrides(args)
+    for name, key in (("algo", "algo"), ("envs", "num_envs"), ("steps", "total_steps")):
+        if getattr(args, name) is not None:
+            overrides[key] = getattr(args, name)
+    config_path = args.out / CONFIG_JSON
+    if args.resume:
+        saved, settings = load_config(config_path)
+        config = TrainConfig.from_dict({**saved.to_dict(), **overrides}, source="command line")
+        return config, settings
+    if (args.out / "checkpoint.pt").exists():
+        raise UserError(f"{args.out} already holds a run; pass --resume to continue it or choose another --out")
+    config = TrainConfig.from_dict({**TrainConfig(num_envs=40).to_dict(), **overrides}, source="command line")
+    settings = {
+        "policy": args.config or "cpu-small",
+        "episodes": str(args.episodes) if args.episodes else None,
+        "scenes": args.scenes,
+        "n_episodes": args.n_episodes,
+        "camera": args.camera,
+        "image_size_px": list(_image_size(args.image_size) or []) or None,
+        "teacher": args.teacher,
+        "init": str(args.init) if args.init else None,
+    }
+    return config, settings
+
+
+def _episodes_file(settings: dict, run_dir: Path, seed: int, is_main: bool) -> Path:
+    if settings.get("episodes"):
+        return Path(settings["episodes"])
+    if not settings.get("scenes"):
+        raise UserError("give --episodes FILE (platform episodes generate) or --scenes to generate them from")
+    path = run_dir / "train_episodes.json.gz"
+    if is_main and not path.exists():
+        from ovnav.nav.episodes import save
+        from ovnav.nav.generate import GenerateConfig, generate, scene_names
+
+        episodes = generate(scene_names(settings["scenes"]), GenerateConfig(split="train", n=settings["n_episodes"],
+                                                                            seed=seed, camera=settings["camera"]))
+        save(path, episodes, "train", {"generated_by": "platform train", "scenes": settings["scenes"]})
+    return path
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+
+    from ovnav.learning import distributed as D
+    from ovnav.learning.envs import env_config_for, make_training_envs
+    from ovnav.learning.ovsegdt_agent import OVSegDTAgent
+    from ovnav.learning.trainer import Trainer
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    config, settings = resolve_run(args)
+    ctx = D.init_distributed(args.device)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        episodes = _episodes_file(settings, args.out, config.seed, ctx.is_main)
+        D.barrier(ctx)
+        settings["episodes_used"] = str(episodes)
+        agent_seed = config.seed
+        torch.manual_seed(agent_seed)
+        agent = OVSegDTAgent(settings["policy"], encoder_weights=args.encoder_weights, device=ctx.device)
+        if settings.get("init") and not args.resume:
+            from ovnav.policy.checkpoint import load_checkpoint
+
+            agent.network.load_state_dict(load_checkpoint(settings["init"]).model.state_dict())
+        if ctx.is_main:
+            save_config(config, args.out / CONFIG_JSON, {
+                **settings, "policy_config": agent.policy_config.to_dict(), "world_size": ctx.world_size,
+                "ealm_lambda_mode": config.ealm_lambda_mode, "command": sys.argv})
+        size = settings.get("image_size_px")
+        env_config = env_config_for(episodes, settings["camera"], tuple(size) if size else None, settings["teacher"],
+                                    agent.policy_config.text_encoder)
+        envs = make_training_envs(env_config, config.num_envs, seed=config.seed + 7919 * ctx.rank)
+        try:
+            meta = {"data": f"episodes {episodes} ({settings['camera']} camera, teacher {settings['teacher']})",
+                    "run_dir": str(args.out), "ealm_lambda_mode": config.ealm_lambda_mode}
+            trainer = Trainer(config, agent, envs, args.out, ctx, resume=args.resume,
+                              progress=not args.no_progress, policy_metadata=meta)
+            for note in trainer.notes:
+                sys.stderr.write(note + "\n")
+            last = trainer.train()
+        finally:
+            envs.close()
+        if ctx.is_main:
+            sr = last.get("train/success", float("nan"))
+            sys.stdout.write(f"{args.out}: {trainer.update} updates, {trainer.env_steps} env steps, "
+                             f"train SR {sr:.3f} (last {config.reward_window} episodes)\n")
+    finally:
+        D.shutdown(ctx)
+    return 0
