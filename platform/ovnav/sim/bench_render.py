@@ -285,7 +285,8 @@ def run(args: argparse.Namespace) -> int:
 def _table(result: dict) -> str:
     """The human-readable report."""
     n = result["processes"]
-    lines = [f"render benchmark: {os.path.basename(result['scene'])}, {result['gl_backend']} ({result['gl_renderer']}), "
+    scene = os.path.basename(result["scene"])
+    lines = [f"render benchmark: {scene}, {result['gl_backend']} ({result['gl_renderer']}), "
              f"{result['steps_per_frame']} physics steps + RGB + segmentation per frame, "
              f"LP_NUM_THREADS={result['raster_threads']}, load {result['load_average_1min_before']:.2f} before",
              f"{'size':>9} {'ours':>7} {'raw':>7} {'floor':>7} {'ratio':>6} {f'{n} procs':>8} {'scaling':>8}"
