@@ -54,6 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("log", type=Path, help="an MCAP recording from 'platform run --record'")
     parser.add_argument("--policy", default=None, help="a policy directory or shipped policy name")
     parser.add_argument("--segmenter", default=None, help="recompute goal masks (embedded, yoloe); default: recorded")
+    parser.add_argument("--segmenter-weights", type=Path, default=None)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
 
@@ -65,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
 
     robot = ReplayRobot(args.log)
     policy = AgreementPolicy(build_policy(args.policy, robot, args.seed))
-    run_args = argparse.Namespace(backend="replay", scene=None, segmenter=args.segmenter, record=None,
+    run_args = argparse.Namespace(backend="replay", scene=None, segmenter=args.segmenter,
+                                  segmenter_weights=args.segmenter_weights, record=None,
                                   max_steps=10**9, quiet=True, topdown=None)
     navigate(run_args, robot, policy, robot.goals())
     report = {"log": str(args.log), "policy": policy.inner.name, "recorded_steps": len(robot.steps),

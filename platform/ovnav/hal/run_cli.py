@@ -40,8 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-config", type=Path, default=None, help="real: the robot config file")
     parser.add_argument("--log", type=Path, default=None, help="replay: the MCAP recording to feed back")
     parser.add_argument("--segmenter", default=None,
-                        help="goal masks: gt (sim), embedded or yoloe; default gt in sim, embedded on the robot, "
-                             "the recorded masks in replay")
+                        help="goal masks: gt (sim), embedded, yoloe, or none (empty masks, for policies that "
+                             "ignore them); default gt in sim, embedded on the robot, the recorded masks in replay")
+    parser.add_argument("--segmenter-weights", type=Path, default=None, help="the segmenter's weights file or folder")
     parser.add_argument("--camera", default="ovon", help="sim camera profile (ovon or zedx)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--topdown", type=Path, default=Path("run_topdown.png"), help="trajectory picture (PNG)")
@@ -62,8 +63,10 @@ def make_robot(args: argparse.Namespace) -> Robot:
     return cls(args.log, max_speed_mps=args.max_speed)
 
 
-def make_masker(name: str):
-    """(obs, goal) -> (H, W) uint8 mask from a perception segmenter, or the recorded mask."""
+def make_masker(name: str, weights: Path | None = None):
+    """(obs, goal) -> (H, W) uint8 mask from a perception segmenter, the recorded mask, or none (empty)."""
+    if name == "none":
+        return lambda obs, goal: np.zeros(obs["rgb"].shape[:2] if "rgb" in obs else (1, 1), np.uint8)
     if name == "recorded":
         def recorded(obs: dict, goal: str) -> np.ndarray:
             if "goal_mask" not in obs:
@@ -73,7 +76,7 @@ def make_masker(name: str):
         return recorded
     from ovnav.perception.segmenter import build_segmenter
 
-    segmenter = build_segmenter(name)
+    segmenter = build_segmenter(name, weights=weights)
 
     def predicted(obs: dict, goal: str) -> np.ndarray:
         return segmenter.segment(obs["rgb"], goal, obs.get("category_id")).mask.astype(np.uint8)
@@ -122,7 +125,7 @@ def navigate(args: argparse.Namespace, robot: Robot, policy, goals: list[str], o
     from ovnav.hal.motion import execute_action
 
     segmenter = args.segmenter or DEFAULT_SEGMENTER[args.backend]
-    masker = make_masker(segmenter)
+    masker = make_masker(segmenter, args.segmenter_weights)
     embed = make_embedder(policy.text_encoder)
     recorder = None
     if args.record is not None:

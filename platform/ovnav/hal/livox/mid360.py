@@ -214,8 +214,11 @@ class Mid360Lidar(LidarSource):
                 self._frames.append(frame)
                 self._new_frame.notify_all()
 
-    def read(self, timeout_s: float = 1.0) -> LidarFrame:
+    def read(self, timeout_s: float = 1.0, newest: bool = False) -> LidarFrame:
+        """The next complete frame in order; with ``newest`` drop queued ones and wait for a fresh frame."""
         with self._new_frame:
+            if newest:
+                self._frames.clear()
             if not self._frames and not self._new_frame.wait_for(lambda: bool(self._frames), timeout_s):
                 raise TimeoutError(f"no MID-360 frame within {timeout_s} s ({self.stats.packets} packets so far)")
             return self._frames.popleft()
