@@ -140,6 +140,15 @@ def test_rgb_only_and_quality_settings_restored(scene, frame):
     assert chair_rgb[0] > 2 * chair_rgb[2], "the chair is red"
 
 
+def test_shadows_and_multisampling_change_rgb_but_not_ids_or_depth(scene, frame):
+    model, data, labels = scene
+    with CameraRenderer(model, "eye", WIDTH_PX, HEIGHT_PX, labels, shadows=True, multisample=True) as renderer:
+        fancy = renderer.render(data)
+    assert np.abs(fancy.rgb.astype(int) - frame.rgb).max() > 10, "the shadow of the chair darkens the floor"
+    np.testing.assert_array_equal(fancy.instance_id, frame.instance_id)
+    np.testing.assert_array_equal(fancy.depth_m, frame.depth_m)
+
+
 def test_larger_than_default_framebuffer_and_closing(scene):
     model, data, labels = scene
     renderer = CameraRenderer(model, "eye", 700, 500, labels, segmentation=False)

@@ -96,7 +96,6 @@ class CameraRenderer:
         self._model = model
         self._width_px, self._height_px = width_px, height_px
         self._with_depth, self._with_segmentation = depth, segmentation
-        self._labels = labels
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._camera.fixedcamid = camera_id
