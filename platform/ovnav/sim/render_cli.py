@@ -34,8 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--width", type=int, help="image width in pixels (default: the profile's; keeps its HFOV)")
     parser.add_argument("--height", type=int, help="image height in pixels (default: the profile's)")
     parser.add_argument("--gl", choices=("egl", "osmesa"), help="offscreen backend (default: MUJOCO_GL, else egl)")
-    parser.add_argument("--shadows", action="store_true",
-                        help="render shadows and 4x multisampling (17x slower on a CPU)")
+    parser.add_argument("--shadows", action="store_true", help="render shadows (slow on a CPU)")
+    parser.add_argument("--multisample", action="store_true",
+                        help="4x multisample anti-aliasing (with --shadows about 17x slower on a CPU)")
     parser.add_argument("--topdown", action="store_true",
                         help="also write topdown.png, the occupancy grid with objects and robot")
     parser.add_argument("--out", required=True, type=Path, help="output directory (created if missing)")
@@ -192,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
     world.reset(x_m, y_m, yaw_rad)
 
     with CameraRenderer(world.model, world.camera_name, camera.width_px, camera.height_px, world.labels,
-                        shadows=args.shadows, multisample=args.shadows) as renderer:
+                        shadows=args.shadows, multisample=args.multisample) as renderer:
         frame = renderer.render(world.data)
     files = _image_files(frame, world.model.vis.map.zfar * world.model.stat.extent)
     pose = world.pose()
@@ -206,6 +207,7 @@ def run(args: argparse.Namespace) -> int:
         "pose": {"x_m": pose[0], "y_m": pose[1], "yaw_deg": math.degrees(pose[2])},
         "gl_backend": backend.name,
         "shadows": bool(args.shadows),
+        "multisample": bool(args.multisample),
         "visible_categories": _visible(frame, world.labels),
         "files": sorted([*files, "render.json"]),
     }
