@@ -53,6 +53,7 @@ class GeneratedScene:
     rooms: tuple[str, ...]
     """Room kinds."""
     objects: int
+    plan: layout.FloorPlan
 
 
 def _materials(asset: ET.Element, plan: layout.FloorPlan, rng: np.random.Generator) -> list[str]:
@@ -206,7 +207,7 @@ def generate(seed: int, rooms: int | None = None) -> GeneratedScene:
         placed = kept
     name = f"apartment_{seed}"
     xml, files = _document(name, plan, placed, seed)
-    return GeneratedScene(name, xml, files, tuple(r.kind for r in plan.rooms), len(placed))
+    return GeneratedScene(name, xml, files, tuple(r.kind for r in plan.rooms), len(placed), plan)
 
 
 def write_scene(scene: GeneratedScene, out_dir: str | Path) -> Path:

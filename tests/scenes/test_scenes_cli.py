@@ -1,0 +1,105 @@
+"""``platform scenes`` end to end: clear failures without tracebacks, and the mesh import round trip."""
+
+import json
+import subprocess
+import sys
+
+import trimesh
+
+SCENE_OK = """<mujoco>
+  <worldbody>
+    <geom name="floor" type="plane" size="0 0 .05"/>
+    <geom type="box" size="2 .05 1" pos="0 -2 1"/> <geom type="box" size="2 .05 1" pos="0 2 1"/>
+    <geom type="box" size=".05 2 1" pos="-2 0 1"/> <geom type="box" size=".05 2 1" pos="2 0 1"/>
+    {body}
+  </worldbody>
+</mujoco>
+"""
+CHAIR = '<body name="obj:chair:0" pos="0 0 0"><geom type="box" size=".22 .22 .45" pos="0 0 .45"/></body>'
+
+
+def platform(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "ovnav", *args], capture_output=True, text=True, cwd=cwd,
+                          timeout=120)
+
+
+def assert_clean_failure(result, *needles):
+    output = result.stdout + result.stderr
+    assert result.returncode != 0, output
+    assert "Traceback" not in output, output
+    for needle in needles:
+        assert needle in output, (needle, output)
+
+
+def test_check_reports_each_kind_of_bad_input(tmp_path):
+    good = tmp_path / "good.xml"
+    good.write_text(SCENE_OK.format(body=CHAIR))
+    malformed = tmp_path / "malformed.xml"
+    malformed.write_text(SCENE_OK.format(body=CHAIR).replace("</worldbody>", "</world>"))
+    missing = tmp_path / "missing_asset.xml"
+    missing.write_text(SCENE_OK.format(body='<body name="obj:vase:0"><geom type="mesh" mesh="v"/></body>').replace(
+        "<worldbody>", '<asset><mesh name="v" file="no_such_vase.stl"/></asset><worldbody>'))
+    unknown = tmp_path / "unknown_category.xml"
+    unknown.write_text(SCENE_OK.format(body=CHAIR.replace("obj:chair:0", "obj:spaceship:0")))
+    lookalike = tmp_path / "lookalike.xml"
+    lookalike.write_text(SCENE_OK.format(body=CHAIR.replace("obj:chair:0", "object_chair_0")))
+    boxed_in = tmp_path / "boxed_in.xml"
+    boxed_in.write_text(SCENE_OK.format(body=CHAIR.replace('pos="0 0 0"', 'pos="1.7 0 0"')
+                                        + '<geom type="box" size=".05 2 1" pos=".2 0 1"/>'))  # no door
+
+    assert platform("scenes", "check", str(good)).returncode == 0
+    assert_clean_failure(platform("scenes", "check", str(malformed)), "malformed.xml", "line", "malformed XML")
+    assert_clean_failure(platform("scenes", "check", str(missing)), "missing_asset.xml", "no_such_vase.stl",
+                         "missing")
+    assert_clean_failure(platform("scenes", "check", str(unknown)), "unknown_category.xml", "spaceship",
+                         "platform scenes list --categories")
+    assert_clean_failure(platform("scenes", "check", str(lookalike)), "object_chair_0", "obj:<category>:<instance>")
+    assert_clean_failure(platform("scenes", "check", str(boxed_in)), "obj:chair:0", "reach")
+    assert_clean_failure(platform("scenes", "check", str(tmp_path / "nowhere.xml")), "nowhere.xml")
+
+    mixed = platform("scenes", "check", str(good), str(unknown), "--json")
+    assert mixed.returncode == 1
+    report = json.loads(mixed.stdout)
+    assert [f["ok"] for f in report["files"]] == [True, False]
+
+
+def test_list_and_categories_json():
+    listing = json.loads(platform("scenes", "list", "--json").stdout)
+    assert {"studio", "apartment_0"} <= {s["name"] for s in listing["scenes"]}
+    categories = json.loads(platform("scenes", "list", "--categories", "--json").stdout)
+    sofa = next(c for c in categories if c["name"] == "sofa")
+    assert "couch" in sofa["synonyms"] and sofa["split"] == "seen"
+    assert any(c["split"] == "unseen" for c in categories)
+
+
+def test_generate_cli_is_byte_identical(tmp_path):
+    for out in ("a", "b"):
+        result = platform("scenes", "generate", "--seed", "3", "--rooms", "3", "--out", str(tmp_path / out))
+        assert result.returncode == 0, result.stderr
+    a = (tmp_path / "a" / "apartment_3.xml").read_bytes()
+    assert a == (tmp_path / "b" / "apartment_3.xml").read_bytes()
+    assert_clean_failure(platform("scenes", "generate", "--seed", "1", "--rooms", "9", "--out", str(tmp_path)),
+                         "--rooms")
+
+
+def test_import_round_trip(tmp_path):
+    top = trimesh.creation.box([1.2, 0.8, 0.04]).apply_translation([0, 0, 0.73])
+    legs = [trimesh.creation.box([0.05, 0.05, 0.71]).apply_translation([sx * 0.55, sy * 0.35, 0.355])
+            for sx in (-1, 1) for sy in (-1, 1)]
+    source = tmp_path / "my table.obj"
+    trimesh.util.concatenate([top, *legs]).apply_scale(100.0).export(source)
+    scene_dir = tmp_path / "scene"
+    result = platform("scenes", "import", str(source), "--category", "dining table", "--scale", "0.01",
+                      "--out", str(scene_dir), "--pos", "0.5,0.5,30", "--json")
+    assert result.returncode == 0, result.stderr
+    info = json.loads(result.stdout)
+    assert info["body"] == "obj:table:my_table"
+    assert [round(v, 3) for v in info["size_m"]] == [1.2, 0.8, 0.75]
+    assert info["hulls"] >= 2
+    room = scene_dir / "room.xml"
+    room.write_text(SCENE_OK.format(body="").replace("<worldbody>", '<include file="table_my_table.xml"/><worldbody>'))
+    checked = platform("scenes", "check", str(room), "--json")
+    assert checked.returncode == 0, checked.stdout
+    assert json.loads(checked.stdout)["files"][0]["objects"] == 1
+    assert_clean_failure(platform("scenes", "import", str(source), "--category", "spaceship"), "spaceship", "chair")
+    assert_clean_failure(platform("scenes", "import", str(tmp_path / "none.glb"), "--category", "sofa"), "none.glb")
