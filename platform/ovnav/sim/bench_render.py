@@ -63,15 +63,18 @@ class _Setup:
     def __init__(self, scene_path: str, width_px: int, height_px: int, steps_per_frame: int) -> None:
         import mujoco
 
+        from ovnav.scenes.labels import label_model
         from ovnav.scenes.occupancy import occupancy_grid
         from ovnav.sim.camera import PROFILES
         from ovnav.sim.render_cli import default_pose
         from ovnav.sim.renderer import CameraRenderer
         from ovnav.sim.world import World
 
-        self.world = World(scene_path, camera=PROFILES["ovon"].with_resolution(width_px, height_px))
-        grid = occupancy_grid(mujoco.MjModel.from_xml_path(scene_path))
-        self.world.reset(*default_pose(grid, self.world))
+        camera = PROFILES["ovon"].with_resolution(width_px, height_px)
+        self.world = World(scene_path, camera=camera)
+        scene_model = mujoco.MjModel.from_xml_path(scene_path)
+        grid = occupancy_grid(scene_model)
+        self.world.reset(*default_pose(grid, scene_model, label_model(scene_model, scene_path), camera))
         model = self.world.model
         self.steps_per_frame = steps_per_frame
         self.ours = CameraRenderer(model, self.world.camera_name, width_px, height_px, self.world.labels, depth=False)

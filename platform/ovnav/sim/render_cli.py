@@ -54,8 +54,16 @@ def _parse_pose(text: str) -> tuple[float, float, float]:
     return x_m, y_m, math.radians(yaw_deg)
 
 
-def default_pose(grid, world) -> tuple[float, float, float]:
-    """The most open cell of the largest navigable region, facing the nearest object (>= 1 m away if any)."""
+def default_pose(grid, scene_model, scene_labels, camera) -> tuple[float, float, float]:
+    """The most open cell of the largest navigable region, facing the nearest object in sight.
+
+    ``scene_model`` is the scene without the robot (``scene_labels`` its labels), ``camera`` the
+    ``CameraProfile``. An object is in sight when a ray from the camera to the centre of its geoms
+    first hits one of them and that centre lies within the vertical field of view. Objects nearer
+    than ``MIN_VIEW_DISTANCE_M`` are passed over while farther ones are in sight; with nothing in
+    sight the robot faces the nearest object, with no objects +x.
+    """
+    import mujoco
     from scipy import ndimage
 
     region = grid.largest_component()
@@ -66,15 +74,23 @@ def default_pose(grid, world) -> tuple[float, float, float]:
         )
     clearance = ndimage.distance_transform_edt(region)
     x_m, y_m = grid.cell_to_world(*np.unravel_index(int(np.argmax(clearance)), clearance.shape))
-    centres = [world.data.geom_xpos[list(i.geom_ids)].mean(0)[:2] for i in world.labels.instances]
-    if not centres:
+    if not scene_labels.instances:
         return x_m, y_m, 0.0
-    offsets = np.array(centres) - [x_m, y_m]
-    distances_m = np.hypot(offsets[:, 0], offsets[:, 1])
-    far_enough = distances_m >= MIN_VIEW_DISTANCE_M
-    pool = np.flatnonzero(far_enough) if far_enough.any() else np.arange(len(centres))
-    dx, dy = offsets[pool[np.argmin(distances_m[pool])]]
-    return x_m, y_m, math.atan2(dy, dx)
+    data = mujoco.MjData(scene_model)
+    mujoco.mj_forward(scene_model, data)
+    eye = np.array([x_m, y_m, camera.mount_height_m])
+    half_vfov_deg = camera.vfov_deg / 2
+    hit = np.zeros(1, np.int32)
+    candidates = []  # (not in sight, too near, distance_m, yaw_rad): the smallest wins
+    for instance in scene_labels.instances:
+        offset = data.geom_xpos[list(instance.geom_ids)].mean(0) - eye
+        mujoco.mj_ray(scene_model, data, eye, offset, None, 1, -1, hit)
+        distance_m = float(np.hypot(offset[0], offset[1]))
+        elevation_deg = math.degrees(math.atan2(offset[2], distance_m)) - camera.pitch_deg
+        in_sight = int(hit[0]) in instance.geom_ids and abs(elevation_deg) < half_vfov_deg
+        yaw_rad = math.atan2(offset[1], offset[0])
+        candidates.append((not in_sight, distance_m < MIN_VIEW_DISTANCE_M, distance_m, yaw_rad))
+    return x_m, y_m, min(candidates)[3]
 
 
 def _colourise_ids(ids: np.ndarray) -> np.ndarray:
@@ -179,6 +195,7 @@ def run(args: argparse.Namespace) -> int:
     scene_path = resolve_scene(args.scene)
     world = World(scene_path, camera=camera)
     scene_model = mujoco.MjModel.from_xml_path(str(scene_path))
+    scene_labels = label_model(scene_model, str(scene_path))
     grid = occupancy_grid(scene_model, robot_radius_m=robot.BODY_RADIUS_M)
 
     if args.pose is not None:
@@ -189,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
                 "next to an obstacle, or off the floor); pick a free spot (see --topdown) or leave --pose out"
             )
     else:
-        x_m, y_m, yaw_rad = default_pose(grid, world)
+        x_m, y_m, yaw_rad = default_pose(grid, scene_model, scene_labels, camera)
     world.reset(x_m, y_m, yaw_rad)
 
     with CameraRenderer(world.model, world.camera_name, camera.width_px, camera.height_px, world.labels,
@@ -198,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
     files = _image_files(frame, world.model.vis.map.zfar * world.model.stat.extent)
     pose = world.pose()
     if args.topdown:
-        topdown = draw_topdown(grid, scene_model, label_model(scene_model, str(scene_path)), robot_xy_yaw=pose)
+        topdown = draw_topdown(grid, scene_model, scene_labels, robot_xy_yaw=pose)
         files["topdown.png"] = _encode_png(topdown, rgb=True)
     summary = {
         "scene": str(scene_path),
