@@ -1,7 +1,8 @@
 """The training envs: ObjectNav episodes batched for the trainer (``trainer.VectorEnv``).
 
-``InProcessEnvs`` steps N ``ObjectNavEnv`` one after the other in this process (no extra render
-contexts: the right choice when the CPU is contended or N = 1).
+``WorkerEnvs`` runs each env in a worker process (the nav package's ``VectorObjectNavEnv``);
+``InProcessEnvs`` steps N ``ObjectNavEnv`` one after the other in this process (no extra processes
+or render contexts: the right choice when the CPU is contended).
 
 Both give the trainer batched observations with the teacher's label of each state in
 ``teacher_action``; a finished env is reset at once and reports its episode's success, SPL and
@@ -84,6 +85,46 @@ def env_config_for(episodes: Path, camera: str, image_size_px: tuple[int, int] |
     return config
 
 
-def make_training_envs(env_config, num_envs: int, seed: int):
-    """The batched envs of one rank."""
-    return InProcessEnvs(env_config, num_envs, seed)
+class WorkerEnvs:
+    """The nav package's ``VectorObjectNavEnv`` (one spawned worker process per env) for the trainer.
+
+    A worker that died and was restarted ends its episode without statistics (not counted).
+    """
+
+    def __init__(self, env_config, num_envs: int, seed: int):
+        from ovnav.nav.vector_env import VectorObjectNavEnv
+
+        self.num_envs = num_envs
+        self.venv = VectorObjectNavEnv(env_config, num_envs, seed=seed)
+
+    @staticmethod
+    def _batch(obs: dict[str, np.ndarray], infos: list[dict]) -> dict[str, np.ndarray]:
+        from ovnav.nav.vector_env import teacher_actions
+
+        return {**{key: obs[key] for key in BATCHED_KEYS}, "teacher_action": teacher_actions(infos)}
+
+    def reset(self) -> dict[str, np.ndarray]:
+        obs, infos = self.venv.reset()
+        return self._batch(obs, infos)
+
+    def step(self, actions: np.ndarray):
+        obs, rewards, terminated, truncated, infos = self.venv.step(actions)
+        dones = terminated | truncated
+        out_infos = []
+        for i, info in enumerate(infos):
+            final = info.get("final_info")
+            if dones[i] and final is not None:
+                info = {**info, "episode": {"success": float(final["success"]), "spl": float(final["spl"]),
+                                            "collisions": float(final["collisions"])}}
+            out_infos.append(info)
+        return self._batch(obs, infos), rewards, dones, out_infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+
+def make_training_envs(env_config, num_envs: int, seed: int, in_process: bool = False):
+    """The batched envs of one rank: worker processes (default) or all in this process."""
+    if in_process:
+        return InProcessEnvs(env_config, num_envs, seed)
+    return WorkerEnvs(env_config, num_envs, seed)

@@ -35,6 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera", default="ovon", help="camera profile (ovon, zedx)")
     parser.add_argument("--image-size", default=None, metavar="WxH",
                         help="render at W x H pixels instead of the profile's (same FOV), e.g. 180x320")
+    parser.add_argument("--in-process", action="store_true",
+                        help="step the envs in this process instead of one worker process each (contended CPUs)")
     parser.add_argument("--teacher", default="expert", help="teacher labelling states for DAgger (expert, shortest-path)")
     parser.add_argument("--init", type=Path, default=None, help="start from this policy checkpoint directory")
     parser.add_argument("--encoder-weights", default=None, help="local weights of the image encoder (SigLIP)")
@@ -130,7 +132,8 @@ def run(args: argparse.Namespace) -> int:
         size = settings.get("image_size_px")
         env_config = env_config_for(episodes, settings["camera"], tuple(size) if size else None, settings["teacher"],
                                     agent.policy_config.text_encoder)
-        envs = make_training_envs(env_config, config.num_envs, seed=config.seed + 7919 * ctx.rank)
+        envs = make_training_envs(env_config, config.num_envs, seed=config.seed + 7919 * ctx.rank,
+                                  in_process=args.in_process)
         try:
             meta = {"data": f"episodes {episodes} ({settings['camera']} camera, teacher {settings['teacher']})",
                     "run_dir": str(args.out), "ealm_lambda_mode": config.ealm_lambda_mode}

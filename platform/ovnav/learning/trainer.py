@@ -124,7 +124,9 @@ class Trainer:
                                 torch.as_tensor(np.asarray(rewards), dtype=torch.float32), dones_t,
                                 self.pending_teacher)
             for i in np.flatnonzero(np.asarray(dones)):
-                ep = infos[i]["episode"]
+                ep = infos[i].get("episode")
+                if ep is None:  # an episode cut short by the env (e.g. a restarted worker): not counted
+                    continue
                 self._finished.append((float(ep["success"]), float(ep["spl"]), float(ep["collisions"])))
             self.episode_step = torch.where(dones_t, 0, self.episode_step + 1)
             self._observe(obs)
