@@ -5,7 +5,7 @@ depth.png (colourised); instance_id.png and category_id.png (16-bit raw ids, 0 =
 background) and instance.png / category.png (colourised, category colours as in the top-down map);
 render.json (pose, camera, visible categories with pixel counts); with --topdown, topdown.png (the
 occupancy grid at robot height inflated by the robot radius, objects and the robot).
-Without --pose the robot stands on the most open navigable cell, facing the nearest object.
+Without --pose the robot stands on the most open navigable cell, facing the nearest object in sight.
 """
 
 import argparse
@@ -30,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="shipped scene name (see 'platform scenes list') or MJCF path")
     parser.add_argument("--camera", choices=sorted(PROFILES), default="ovon", help="camera profile")
     parser.add_argument("--pose", help="robot pose 'x_m,y_m,yaw_deg' in world coordinates; write --pose=-1,2,90 "
-                        "when x is negative (default: the most open navigable spot, facing the nearest object)")
+                        "when x is negative (default: the most open navigable spot, facing the nearest object "
+                        "in sight)")
     parser.add_argument("--width", type=int, help="image width in pixels (default: the profile's; keeps its HFOV)")
     parser.add_argument("--height", type=int, help="image height in pixels (default: the profile's)")
     parser.add_argument("--gl", choices=("egl", "osmesa"), help="offscreen backend (default: MUJOCO_GL, else egl)")
