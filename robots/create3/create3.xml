@@ -19,10 +19,10 @@
       <default class="visual">
         <geom contype="0" conaffinity="0" group="1" mass="0"/>
       </default>
-      <!-- Hull: contacts within 8 mm (more than one control period of travel) are detected (the bumper
-           travel) but exert no force until touching. -->
+      <!-- Hull: contacts up to 12 mm away (the bumper travel plus the stopping distance of the bump reflex)
+           are reported as inactive contacts (gap, MuJoCo >= 4 semantics) and exert no force. -->
       <default class="hull">
-        <geom mass="0" margin="0.008" gap="0.008"/>
+        <geom mass="0" margin="0" gap="0.012"/>
       </default>
       <default class="sensor_site">
         <site type="sphere" size="0.004" group="4" rgba="1 0.3 0 1"/>
@@ -44,7 +44,7 @@
       <freejoint name="root"/>
       <!-- Create 3 body: 2.3 kg; centre of mass slightly ahead of the axle so the caster carries load. -->
       <inertial pos="0.02 0 0.05" mass="2.3" diaginertia="0.0177 0.0177 0.0332"/>
-      <geom name="chassis" class="hull" type="cylinder" size="0.17 0.0375" pos="0 0 0.0525" material="shell"/>
+      <geom name="chassis" class="hull" type="cylinder" size="0.17 0.035" pos="0 0 0.055" material="shell"/>
       <geom name="bumper_band" class="visual" type="cylinder" size="0.1715 0.012" pos="0 0 0.035" material="bumper"/>
       <geom name="caster" type="sphere" size="0.01" pos="0.125 0 0.01" mass="0" condim="1" priority="1"
             friction="0 0 0" material="metal"/>

@@ -42,6 +42,25 @@ def test_stale_command_decays_to_zero():
     assert controller.current == (0.0, 0.0)
 
 
+def test_halt_stops_hard_and_holds_new_commands_until_stopped():
+    controller = TwistController()
+    controller.command(0.3, 0.0, now_s=0.0)
+    for step in range(1, 50):
+        controller.update(step * DT, DT)
+    controller.halt()
+    controller.command(0.3, 0.0, now_s=0.5)
+    v, _ = controller.update(0.5 + DT, DT)
+    assert v == pytest.approx(0.3 - robot.HALT_DECEL_MPS2 * DT)
+    steps = 1
+    while controller.halting:
+        controller.update(0.5 + DT * steps, DT)
+        steps += 1
+    assert steps == pytest.approx(0.3 / robot.HALT_DECEL_MPS2 / DT, abs=1)
+    assert controller.current == (0.0, 0.0)
+    v, _ = controller.update(0.5 + DT * (steps + 1), DT)
+    assert v == pytest.approx(robot.MAX_ACCEL_MPS2 * DT), "then the held command ramps up as usual"
+
+
 def _speed(world: World) -> float:
     return float(world.data.joint(robot.ROOT_JOINT).qvel[0])
 

@@ -44,8 +44,8 @@ def test_geometry_and_masses_match_the_constants():
     assert caster.size[0] == pytest.approx(robot.CASTER_RADIUS_M)
     assert caster.priority[0] > 0 and caster.condim[0] == 1, "caster must be frictionless"
     for hull in robot.HULL_GEOMS:
-        assert model.geom(hull).margin[0] == pytest.approx(robot.HULL_MARGIN_M)
-        assert model.geom(hull).gap[0] == pytest.approx(robot.HULL_MARGIN_M), "sensed, but no force"
+        assert model.geom(hull).margin[0] == 0.0, "no force before touching"
+        assert model.geom(hull).gap[0] == pytest.approx(robot.BUMPER_TRAVEL_M), "sensed before touching"
 
 
 def test_no_drift_at_rest():

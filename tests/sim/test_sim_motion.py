@@ -72,7 +72,8 @@ def test_blocked_forward_does_not_slide_along_the_wall(tmp_path):
     sideways_m = -x * math.sin(math.radians(45)) + y * math.cos(math.radians(45))
     assert abs(sideways_m) < 0.01, "no sliding along the wall"
     assert along_heading_m < 0.25 * (hit + 1)
-    assert math.degrees(yaw) == pytest.approx(45, abs=2.0)
+    assert math.degrees(yaw) == pytest.approx(45, abs=0.5)
+    assert x + robot.BODY_RADIUS_M <= 0.6, "stops before touching"
 
 
 def test_after_a_collision_the_robot_turns_and_backs_off(tmp_path):

@@ -2,7 +2,8 @@
 
 A command ``(v, omega)`` is clamped to the speed limits; the executed twist moves toward it no faster
 than the acceleration limits allow, and falls back to zero (decelerating at those limits) when no new
-command arrives within the timeout, as the robot does when ``/cmd_vel`` stops. Pure Python: the
+command arrives within the timeout, as the robot does when ``/cmd_vel`` stops. ``halt`` is the bump
+reflex: a hard stop at the (higher) halt deceleration. Pure Python: the
 simulator and the robot's own HAL share it.
 """
 
@@ -23,6 +24,9 @@ class TwistLimits:
     max_angular_accel_radps2: float = robot.MAX_ANGULAR_ACCEL_RADPS2
     timeout_s: float = robot.CMD_TIMEOUT_S
     """A command older than this is replaced by zero."""
+    halt_decel_mps2: float = robot.HALT_DECEL_MPS2
+    """Deceleration of an emergency stop (``halt``: the bump reflex)."""
+    halt_angular_decel_radps2: float = robot.HALT_ANGULAR_DECEL_RADPS2
 
 
 def _clamp(value: float, limit: float) -> float:
@@ -44,10 +48,12 @@ class TwistController:
         """Forget the command and stand still."""
         self.target = (0.0, 0.0)
         self.current = (0.0, 0.0)
+        self.halting = False
         self._command_time_s = float("-inf")
 
     def command(self, v_mps: float, omega_radps: float, now_s: float) -> tuple[float, float]:
-        """Accept a new command at time ``now_s``; returns the command after clamping."""
+        """Accept a new command at time ``now_s``; returns the command after clamping. During a
+        ``halt`` the command waits until the base has stopped."""
         self.target = (
             _clamp(float(v_mps), self.limits.max_speed_mps),
             _clamp(float(omega_radps), self.limits.max_angular_speed_radps),
@@ -61,8 +67,15 @@ class TwistController:
 
     def update(self, now_s: float, dt_s: float) -> tuple[float, float]:
         """Advance by ``dt_s`` ending at ``now_s``; returns the twist ``(v_mps, omega_radps)`` to execute."""
-        v_target, omega_target = (0.0, 0.0) if self.stale(now_s) else self.target
         v, omega = self.current
+        if self.halting:
+            self.current = (
+                _toward(v, 0.0, self.limits.halt_decel_mps2 * dt_s),
+                _toward(omega, 0.0, self.limits.halt_angular_decel_radps2 * dt_s),
+            )
+            self.halting = self.current != (0.0, 0.0)
+            return self.current
+        v_target, omega_target = (0.0, 0.0) if self.stale(now_s) else self.target
         self.current = (
             _toward(v, v_target, self.limits.max_accel_mps2 * dt_s),
             _toward(omega, omega_target, self.limits.max_angular_accel_radps2 * dt_s),
@@ -70,6 +83,6 @@ class TwistController:
         return self.current
 
     def halt(self) -> None:
-        """Emergency stop: drop the command and the executed twist at once (the bump reflex)."""
+        """Emergency stop (the bump reflex): drop the command and stop at the halt deceleration."""
         self.target = (0.0, 0.0)
-        self.current = (0.0, 0.0)
+        self.halting = self.current != (0.0, 0.0)

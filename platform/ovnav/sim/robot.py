@@ -30,6 +30,9 @@ MAX_ANGULAR_SPEED_RADPS = 1.9
 MAX_ACCEL_MPS2 = 0.9
 MAX_ANGULAR_ACCEL_RADPS2 = 7.725
 CMD_TIMEOUT_S = 0.5
+HALT_DECEL_MPS2 = 5.0
+"""Emergency-stop (bump reflex) deceleration; assumed (kept below the tyres' grip so it does not skid)."""
+HALT_ANGULAR_DECEL_RADPS2 = HALT_DECEL_MPS2 / (WHEEL_SEPARATION_M / 2)
 
 # Physics settings the controllers are tuned for (World enforces them on every scene).
 TIMESTEP_S = 0.005
@@ -74,8 +77,8 @@ IMU_SITE = name("imu")
 CHASSIS = name("chassis")
 HULL_GEOMS = (name("chassis"), name("mast"), name("lidar_housing"))
 """Geoms whose contact with the scene is a collision (wheels and caster touch the floor)."""
-HULL_MARGIN_M = 0.008
-"""Contact margin of the hull geoms (the bumper's travel): contacts this close are sensed."""
+BUMPER_TRAVEL_M = 0.012
+"""Contact gap of the hull geoms: contacts this close are sensed (inactive, no force) before touching."""
 BUMP_MAX_NORMAL_Z = 0.7
 """Only contacts with a normal at least 45 deg from vertical push the hull sideways (bump); the
 floor or the top of a threshold under the chassis does not."""

@@ -86,7 +86,7 @@ class RobotSensors:
         if not hull.any():
             return np.empty(0, int)
         sideways = np.abs(contacts.frame[:n, 2]) < robot.BUMP_MAX_NORMAL_Z
-        return np.flatnonzero(hull & sideways & (contacts.dist[:n] <= robot.HULL_MARGIN_M))
+        return np.flatnonzero(hull & sideways & (contacts.dist[:n] <= robot.BUMPER_TRAVEL_M))
 
     def hull_contact(self, data: mujoco.MjData) -> bool:
         """Whether a hull geom touches (or is within the bumper travel of) the scene."""

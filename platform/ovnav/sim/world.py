@@ -61,8 +61,7 @@ class _Base:
     def drive(self, v_mps: float, omega_radps: float) -> bool:
         world = self._world
         world._twist.command(v_mps, omega_radps, world.data.time)
-        world._tick()
-        return world._sensors.contact_ahead(world.data)
+        return world._tick(stop_when_blocked=True)
 
     def halt(self) -> None:
         self._world._halt()
@@ -158,21 +157,37 @@ class World:
 
     # -- driving -----------------------------------------------------------------------------------
 
-    def _tick(self) -> None:
-        """One base-controller period: limits -> wheel velocity targets -> physics -> odometry."""
+    def _tick(self, stop_when_blocked: bool = False) -> bool:
+        """One base-controller period: limits -> wheel velocity targets -> physics -> odometry.
+
+        With ``stop_when_blocked``, contact ahead while driving forward is checked after every physics
+        step and triggers the bump reflex (``halt``) at once. Returns whether it was blocked."""
         data = self.data
         period_s = robot.CONTROL_PERIOD_S
-        v_mps, omega_radps = self._twist.update(data.time + period_s, period_s)
-        left, right = robot.wheel_speeds_radps(v_mps, omega_radps)
-        data.ctrl[self._left_actuator] = left
-        data.ctrl[self._right_actuator] = right
-        mujoco.mj_step(self.model, data, self._substeps)
+        self._set_wheels(self._twist.update(data.time + period_s, period_s))
+        blocked = False
+        if stop_when_blocked and self._twist.current[0] > 0:
+            for substep in range(1, self._substeps + 1):
+                mujoco.mj_step(self.model, data)
+                if self._sensors.contact_ahead(data):
+                    blocked = True
+                    self._halt()
+                    rest_s = (self._substeps - substep) * self.model.opt.timestep
+                    self._set_wheels(self._twist.update(data.time + rest_s, rest_s))
+                    mujoco.mj_step(self.model, data, self._substeps - substep)
+                    break
+        else:
+            mujoco.mj_step(self.model, data, self._substeps)
         self._odometry.update(self._sensors.wheel_ticks(data), period_s)
+        return blocked
+
+    def _set_wheels(self, twist: tuple[float, float]) -> None:
+        left, right = robot.wheel_speeds_radps(*twist)
+        self.data.ctrl[self._left_actuator] = left
+        self.data.ctrl[self._right_actuator] = right
 
     def _halt(self) -> None:
         self._twist.halt()
-        self.data.ctrl[self._left_actuator] = 0.0
-        self.data.ctrl[self._right_actuator] = 0.0
 
     def execute(self, action: Action | int) -> ActionResult:
         """Run one discrete action to completion (closed loop on odometry).
@@ -198,11 +213,8 @@ class World:
         reflex); turning and backing away still work."""
         touched = False
         for _ in range(max(1, round(duration_s / robot.CONTROL_PERIOD_S))):
-            self._tick()
-            if self._sensors.hull_contact(self.data):
-                touched = True
-                if self._twist.current[0] > 0 and self._sensors.contact_ahead(self.data):
-                    self._halt()
+            self._tick(stop_when_blocked=True)
+            touched = touched or self._sensors.hull_contact(self.data)
         return touched
 
     # -- sensing -----------------------------------------------------------------------------------
