@@ -25,6 +25,8 @@ class DeviceTarget:
     """FP32 CUDA-core peak of the GPU."""
     efficiency: float = 0.35
     """Share of peak a batch-1 inference step reaches (small kernels, launch overhead)."""
+    launch_overhead_us: float = 15.0
+    """Cost of one operator launch in eager PyTorch on the module's Arm cores (about 10-30 us)."""
     os_reserved_gib: float = 1.5
     """Memory taken by the OS, the ZED SDK and the camera pipeline before the policy loads."""
 

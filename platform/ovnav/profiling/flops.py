@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import torch
+from torch.utils._python_dispatch import TorchDispatchMode
 from torch.utils.flop_counter import FlopCounterMode
 
 
@@ -19,6 +20,26 @@ def count_flops(fn: Callable[[], object]) -> int:
     with counter, torch.no_grad():
         fn()
     return int(counter.get_total_flops())
+
+
+class _OpCounter(TorchDispatchMode):
+    def __init__(self) -> None:
+        super().__init__()
+        self.kernels = 0
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        if not func.is_view:
+            self.kernels += 1
+        return func(*args, **(kwargs or {}))
+
+
+def count_kernels(fn: Callable[[], object]) -> int:
+    """Operators that launch work (views excluded) in one call of ``fn``: each costs a kernel
+    launch on a GPU, which dominates batch-1 latency of small layers."""
+    counter = _OpCounter()
+    with counter, torch.no_grad():
+        fn()
+    return counter.kernels
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,139 @@
+"""The policy step of a deployed robot, split into its timed components.
+
+A step takes the camera frame and the goal and returns an action: segmenter (goal mask from the
+frame; GT masks come from the simulator's category ids), frozen image encoder, goal-mask encoder,
+token fusion, transformer with its cache, actor and critic heads. ``StepModel`` holds one
+environment's state so each component can be called alone (for the breakdown) or all together
+(for the whole step), on the same inputs.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ovnav.errors import UserError
+from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder, encoder_spec
+from ovnav.policy.model import OVSegDT, build_policy
+from ovnav.scenes.vocabulary import by_key, category_id
+
+SEGMENTATION_SOURCES = ("gt", "yoloe", "embedded")
+DTYPES = {"fp32": torch.float32, "fp16": torch.float16, "bf16": torch.bfloat16}
+
+
+@dataclass
+class StepInputs:
+    """One observation at the camera's resolution."""
+
+    rgb: np.ndarray
+    """(H, W, 3) uint8."""
+    category_ids: np.ndarray
+    """(H, W) int32 simulator category ids (what the GT segmenter reads)."""
+    goal_text: str
+    text_embedding: torch.Tensor
+    """(1, Dt) float32."""
+
+
+def load_policy(policy: str) -> tuple[OVSegDT, str]:
+    """A preset name (random weights: latency does not depend on them) or a checkpoint directory."""
+    if Path(policy).exists():
+        from ovnav.policy.checkpoint import load_checkpoint
+
+        return load_checkpoint(policy).model, f"checkpoint {policy}"
+    return build_policy(policy).eval(), f"preset {policy} (random weights)"
+
+
+def load_image_encoder(name: str, weights: str | None) -> tuple[FrozenImageEncoder, str]:
+    """The policy's frozen image encoder; SigLIP without local weights is built with random weights
+    (same architecture and cost), and the report says so."""
+    try:
+        return build_image_encoder(name, weights), "pretrained"
+    except UserError:
+        if name != "siglip-b16-256" or weights is not None:
+            raise
+    from ovnav.policy.siglip_vit import SiglipVisionTower, ViTConfig
+
+    spec = encoder_spec(name)
+    return FrozenImageEncoder(spec, SiglipVisionTower(ViTConfig()), lambda x: x / 127.5 - 1.0), "random (no local weights)"
+
+
+@dataclass
+class StepModel:
+    """Every component of one robot's policy step, with that robot's cache."""
+
+    policy: OVSegDT
+    encoder: FrozenImageEncoder
+    seg: str
+    segmenter: object | None
+    device: str
+    dtype: torch.dtype
+    cache: list = field(default_factory=list)
+    step_index: int = 0
+
+    def __post_init__(self) -> None:
+        if self.seg not in SEGMENTATION_SOURCES:
+            raise UserError(f"unknown segmentation source {self.seg!r}; choose one of: {', '.join(SEGMENTATION_SOURCES)}")
+        self.policy = self.policy.to(self.device).eval()
+        self.encoder.network.to(self.device)
+        self.cache = list(self.policy.empty_kv_cache(1, self.device))
+
+    def _autocast(self):
+        kind = "cuda" if self.device.startswith("cuda") else "cpu"
+        return torch.autocast(kind, dtype=self.dtype, enabled=self.dtype != torch.float32)
+
+    def goal_mask(self, x: StepInputs) -> np.ndarray:
+        """(H, W) bool goal mask: the simulator's (gt) or a segmenter's prediction."""
+        if self.seg == "gt":
+            category = by_key(x.goal_text)
+            return x.category_ids == category_id(category)
+        return self.segmenter.segment(x.rgb, x.goal_text).mask
+
+    def mask_tensor(self, mask: np.ndarray) -> torch.Tensor:
+        """(H, W) bool -> (1, 224, 224) float on the device (nearest resize, like the env)."""
+        t = torch.from_numpy(mask.astype(np.float32))[None, None].to(self.device)
+        size = self.policy.cfg.mask_px
+        return torch.nn.functional.interpolate(t, size=(size, size), mode="nearest")[:, 0]
+
+    @torch.no_grad()
+    def image_features(self, x: StepInputs) -> torch.Tensor:
+        with self._autocast():
+            return self.encoder.features(torch.from_numpy(x.rgb[None]).to(self.device)).float()
+
+    @torch.no_grad()
+    def mask_feature(self, mask: torch.Tensor) -> torch.Tensor:
+        with self._autocast():
+            return self.policy.goal_mask_encoder(mask)
+
+    @torch.no_grad()
+    def token(self, features: torch.Tensor, text: torch.Tensor, mask_feature: torch.Tensor) -> torch.Tensor:
+        p = self.policy
+        prev = torch.zeros(1, dtype=torch.long, device=self.device)
+        with self._autocast():
+            return p.fusion(torch.cat([features, text, p.prev_action_embedding(prev), mask_feature.float()], dim=-1))
+
+    @torch.no_grad()
+    def transformer(self, token: torch.Tensor) -> torch.Tensor:
+        """One transformer step against this robot's KV cache (a full window costs as much as a
+        sliding one, so timings do not depend on the step index)."""
+        positions = torch.tensor([self.step_index], device=self.device)
+        with self._autocast():
+            hidden, *self.cache = self.policy.transformer.step(token, positions, *self.cache)
+        return hidden.float()
+
+    @torch.no_grad()
+    def heads(self, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        with self._autocast():
+            return self.policy.actor(hidden), self.policy.critic(hidden)
+
+    def step(self, x: StepInputs) -> int:
+        """The whole step: frame and goal in, action out."""
+        mask = self.mask_tensor(self.goal_mask(x))
+        features = self.image_features(x)
+        hidden = self.transformer(self.token(features, x.text_embedding.to(self.device), self.mask_feature(mask)))
+        logits, _ = self.heads(hidden)
+        self.step_index += 1
+        if self.step_index == self.policy.cfg.max_positions:
+            self.step_index = 0
+            self.cache = list(self.policy.empty_kv_cache(1, self.device))
+        return int(logits.argmax(-1)[0])
