@@ -73,3 +73,34 @@ def test_render_at_a_given_pose_and_refusals(tmp_path):
 
     no_scene = _platform("render", "--scene", "no_such_scene", "--out", str(blocked))
     assert no_scene.returncode == 2 and "studio" in no_scene.stderr
+
+
+DEFAULT_POSE_XML = """
+<mujoco>
+  <worldbody>
+    <geom type="plane" size="6 6 .1"/>
+    <geom name="north_wall" type="box" pos="0 3 1" size="3 .05 1"/>
+    <geom name="south_wall" type="box" pos="0 -3 1" size="3 .05 1"/>
+    <geom name="east_wall" type="box" pos="3 0 1" size=".05 3 1"/>
+    <geom name="west_wall" type="box" pos="-3 0 1" size=".05 3 1"/>
+    <geom name="screen" type="box" pos="1.2 0 1" size=".05 .6 1"/>
+    <body name="obj:chair:hidden" pos="1.6 0 .4"><geom type="box" size=".15 .15 .4"/></body>
+    <body name="obj:sofa:seen" pos="-2.4 2.2 .4"><geom type="box" size=".4 .6 .4"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_default_pose_faces_the_nearest_object_in_sight():
+    from ovnav.scenes.labels import label_model
+    from ovnav.sim.camera import PROFILES
+    from ovnav.sim.render_cli import default_pose
+
+    model = mujoco.MjModel.from_xml_string(DEFAULT_POSE_XML)
+    grid = occupancy_grid(model)
+    x_m, y_m, yaw_rad = default_pose(grid, model, label_model(model), PROFILES["ovon"])
+    assert grid.is_navigable(x_m, y_m)
+    assert np.hypot(x_m - 1.6, y_m) < np.hypot(x_m + 2.4, y_m - 2.2), "the hidden chair is the nearer object"
+    to_sofa_rad = np.arctan2(2.2 - y_m, -2.4 - x_m)
+    yaw_error_rad = np.angle(np.exp(1j * (yaw_rad - to_sofa_rad)))
+    assert abs(yaw_error_rad) < 1e-6, "it faces the sofa, not the chair behind the screen"
