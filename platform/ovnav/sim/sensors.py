@@ -48,6 +48,9 @@ class SensorReadings:
         return tuple(bool(r <= robot.IR_MAX_RANGE_M) for r in self.ir_range_m)
 
 
+_NO_CONTACTS = np.empty(0, int)
+
+
 def _cone(half_angle_rad: float) -> np.ndarray:
     """(5, 3) unit directions about +z: the axis and four rays at the cone's edge."""
     s, c = math.sin(half_angle_rad), math.cos(half_angle_rad)
@@ -78,15 +81,13 @@ class RobotSensors:
 
     def _hull_contacts(self, data: mujoco.MjData) -> np.ndarray:
         """Indices of the contacts that press the hull sideways (within the bumper travel)."""
-        n = data.ncon
-        if n == 0:
-            return np.empty(0, int)
         contacts = data.contact
-        hull = self._hull_mask[contacts.geom[:n]].any(axis=1)
-        if not hull.any():
-            return np.empty(0, int)
-        sideways = np.abs(contacts.frame[:n, 2]) < robot.BUMP_MAX_NORMAL_Z
-        return np.flatnonzero(hull & sideways & (contacts.dist[:n] <= robot.BUMPER_TRAVEL_M))
+        geoms = contacts.geom  # (ncon, 2)
+        if self.hull_geom_ids.isdisjoint(geoms.ravel().tolist()):
+            return _NO_CONTACTS
+        hull = self._hull_mask[geoms].any(axis=1)
+        sideways = np.abs(contacts.frame[:, 2]) < robot.BUMP_MAX_NORMAL_Z
+        return np.flatnonzero(hull & sideways & (contacts.dist <= robot.BUMPER_TRAVEL_M))
 
     def hull_contact(self, data: mujoco.MjData) -> bool:
         """Whether a hull geom touches (or is within the bumper travel of) the scene."""
@@ -96,8 +97,11 @@ class RobotSensors:
         """Whether a hull contact lies ahead of its hull geom's centre (it blocks driving forward).
 
         The chassis's contacts ahead are bumper presses; the mast's (a table edge) block as well."""
+        pressing = self._hull_contacts(data)
+        if pressing.size == 0:
+            return False
         forward = data.xmat[self.base_body_id].reshape(3, 3)[:, 0]
-        for i in self._hull_contacts(data):
+        for i in pressing:
             contact = data.contact[i]
             for geom in contact.geom:
                 if self._hull_mask[geom] and float(forward @ (contact.pos - data.geom_xpos[geom])) > 0:
