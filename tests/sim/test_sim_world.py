@@ -39,6 +39,21 @@ def test_robot_is_attached_under_its_prefix_next_to_scene_names(tmp_path):
     assert physics_warnings(world.data) == []
 
 
+def test_reset_puts_the_wheels_on_a_raised_floor(tmp_path):
+    path = tmp_path / "raised.xml"
+    path.write_text(
+        '<mujoco><worldbody><light pos="0 0 3"/><geom name="slab" type="box" size="3 3 0.05" pos="0 0 0"/>'
+        "</worldbody></mujoco>"
+    )
+    world = World(path)
+    world.reset(0.5, 0.5, 1.0)
+    assert world.data.body(robot.BASE_BODY).xpos[2] == pytest.approx(0.05, abs=1e-3)
+    start = world.pose()
+    world.step(2.0)
+    assert world.pose() == pytest.approx(start, abs=1e-3)
+    assert physics_warnings(world.data) == []
+
+
 def test_default_scene_is_the_robot_floor():
     world = World()
     assert world.scene_path is None

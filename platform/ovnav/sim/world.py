@@ -32,7 +32,8 @@ from ovnav.sim.sensors import RobotSensors, SensorReadings
 
 _SETTLE_S = 0.2
 """Physics time after ``reset`` for the wheels and caster to settle on the floor."""
-_SPAWN_HEIGHT_M = 0.0
+_FLOOR_PROBE_M = 0.1
+"""``reset`` puts the wheels on the surface found within this height of z = 0 below the robot's centre."""
 
 
 def _yaw_quat(yaw_rad: float) -> np.ndarray:
@@ -105,6 +106,7 @@ class World:
         self._left_actuator = self.model.actuator(robot.LEFT_WHEEL).id
         self._right_actuator = self.model.actuator(robot.RIGHT_WHEEL).id
         self._root = self.data.joint(robot.ROOT_JOINT)
+        self._base_body_id = self.model.body(robot.BASE_BODY).id
         self._substeps = round(robot.CONTROL_PERIOD_S / self.model.opt.timestep)
         self._twist = TwistController(limits)
         self._odometry = WheelOdometry(odometry_noise, seed)
@@ -120,7 +122,7 @@ class World:
         """Put the robot at rest at ``(x_m, y_m)`` facing ``yaw_rad``; resets the scene's state,
         the controller, the odometry (to this pose), the camera tilt and the lidar pattern."""
         mujoco.mj_resetData(self.model, self.data)
-        self._root.qpos[:3] = (x_m, y_m, _SPAWN_HEIGHT_M)
+        self._root.qpos[:3] = (x_m, y_m, self._floor_height_m(x_m, y_m))
         self._root.qpos[3:7] = _yaw_quat(yaw_rad)
         self._twist.reset()
         self.set_tilt(self.camera.pitch_deg)
@@ -129,6 +131,15 @@ class World:
         self.data.time = 0.0
         self._odometry.reset(self.pose(), self._sensors.wheel_ticks(self.data))
         self._lidar.reset()
+
+    def _floor_height_m(self, x_m: float, y_m: float) -> float:
+        """Height of the floor below ``(x_m, y_m)``: the surface within +-0.1 m of z = 0, else 0."""
+        self._root.qpos[:3] = (x_m, y_m, 10.0)  # out of the way of the probe
+        mujoco.mj_kinematics(self.model, self.data)
+        start = np.array([x_m, y_m, _FLOOR_PROBE_M])
+        down = np.array([0.0, 0.0, -1.0])
+        distance = mujoco.mj_ray(self.model, self.data, start, down, None, 1, self._base_body_id, None)
+        return _FLOOR_PROBE_M - distance if 0 <= distance <= 2 * _FLOOR_PROBE_M else 0.0
 
     def pose(self) -> tuple[float, float, float]:
         """Ground-truth ``(x_m, y_m, yaw_rad)`` of the robot's base in the scene."""
