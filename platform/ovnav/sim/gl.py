@@ -32,7 +32,7 @@ _LIBRARY: dict[str, str] = {"egl": "EGL", "osmesa": "OSMesa"}
 """Backend name -> the shared library (``lib<name>.so``) it loads."""
 
 _INSTALL: dict[str, str] = {
-    "egl": "sudo apt-get install libegl1 libegl-mesa0",
+    "egl": "sudo apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri",
     "osmesa": "sudo apt-get install libosmesa6",
 }
 
