@@ -76,6 +76,19 @@ def test_blocked_forward_does_not_slide_along_the_wall(tmp_path):
     assert x + robot.BODY_RADIUS_M <= 0.6, "stops before touching"
 
 
+def test_driving_into_a_wall_by_twist_stops_at_the_wall(tmp_path):
+    world = wall_world(tmp_path, face_x_m=0.6)
+    for _ in range(40):
+        world.set_twist(0.3, 0.0)
+        world.step(0.1)
+    front_x = world.pose()[0] + robot.BODY_RADIUS_M
+    assert 0.58 < front_x <= 0.6 + 1e-3, "the bump reflex stops the robot at the wall"
+    assert world.sensors().bumped_zones == ("bump_front_center",)
+    world.set_twist(-0.2, 0.0)
+    world.step(0.4)
+    assert world.pose()[0] + robot.BODY_RADIUS_M < front_x - 0.02, "backing away works"
+
+
 def test_after_a_collision_the_robot_turns_and_backs_off(tmp_path):
     world = wall_world(tmp_path, face_x_m=0.6)
     while not world.execute(Action.MOVE_FORWARD).collided:

@@ -20,12 +20,12 @@ import mujoco
 import numpy as np
 
 from ovnav.scenes.labels import SceneLabels, label_model
+from ovnav.sim import motion, robot
 from ovnav.sim.actions import TILT_STEP_DEG, Action
 from ovnav.sim.camera import PROFILES, CameraProfile
 from ovnav.sim.compose import compose
 from ovnav.sim.controller import TwistController, TwistLimits
 from ovnav.sim.lidar import Mid360, Mid360Config
-from ovnav.sim import motion, robot
 from ovnav.sim.motion import ActionResult, MotionConfig
 from ovnav.sim.odometry import OdometryNoise, WheelOdometry
 from ovnav.sim.sensors import RobotSensors, SensorReadings
@@ -175,9 +175,13 @@ class World:
         step and triggers the bump reflex (``halt``) at once. Returns whether it was blocked."""
         data = self.data
         period_s = robot.CONTROL_PERIOD_S
-        self._set_wheels(self._twist.update(data.time + period_s, period_s))
         blocked = False
-        if stop_when_blocked and self._twist.current[0] > 0:
+        if stop_when_blocked and max(self._twist.current[0], self._twist.target[0]) > 0:
+            blocked = self._sensors.contact_ahead(data)
+            if blocked:
+                self._halt()
+        self._set_wheels(self._twist.update(data.time + period_s, period_s))
+        if stop_when_blocked and not blocked and self._twist.current[0] > 0:
             for substep in range(1, self._substeps + 1):
                 mujoco.mj_step(self.model, data)
                 if self._sensors.contact_ahead(data):
