@@ -6,6 +6,8 @@ import sys
 
 import trimesh
 
+from ovnav.scenes.generator import generate
+
 SCENE_OK = """<mujoco>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 .05"/>
@@ -47,20 +49,25 @@ def test_check_reports_each_kind_of_bad_input(tmp_path):
     boxed_in.write_text(SCENE_OK.format(body=CHAIR.replace('pos="0 0 0"', 'pos="1.7 0 0"')
                                         + '<geom type="box" size=".05 2 1" pos=".2 0 1"/>'))  # no door
 
+    expected = {good: [], malformed: ["line", "malformed XML"],
+                missing: ["no_such_vase.stl", "missing"],
+                unknown: ["spaceship", "platform scenes list --categories"],
+                lookalike: ["object_chair_0", "obj:<category>:<instance>"], boxed_in: ["obj:chair:0", "reach"],
+                tmp_path / "nowhere.xml": ["neither a file nor a shipped scene"]}
+    result = platform("scenes", "check", *map(str, expected), "--json")
+    assert result.returncode == 1 and "Traceback" not in result.stdout + result.stderr
+    reports = {r["path"]: r for r in json.loads(result.stdout)["files"]}
+    for path, needles in expected.items():
+        report = next(r for p, r in reports.items() if p.endswith(path.name))
+        assert report["ok"] == (not needles), report
+        text = " ".join(report["problems"])
+        for needle in needles:
+            assert needle in text, (path.name, needle, text)
+        if needles and path.name != "nowhere.xml":
+            assert path.name in text or report["path"].endswith(path.name)
+    text = platform("scenes", "check", str(good), str(malformed))
+    assert_clean_failure(text, "ok    ", "FAIL  ", "malformed.xml", "1 of 2 scene files clean")
     assert platform("scenes", "check", str(good)).returncode == 0
-    assert_clean_failure(platform("scenes", "check", str(malformed)), "malformed.xml", "line", "malformed XML")
-    assert_clean_failure(platform("scenes", "check", str(missing)), "missing_asset.xml", "no_such_vase.stl",
-                         "missing")
-    assert_clean_failure(platform("scenes", "check", str(unknown)), "unknown_category.xml", "spaceship",
-                         "platform scenes list --categories")
-    assert_clean_failure(platform("scenes", "check", str(lookalike)), "object_chair_0", "obj:<category>:<instance>")
-    assert_clean_failure(platform("scenes", "check", str(boxed_in)), "obj:chair:0", "reach")
-    assert_clean_failure(platform("scenes", "check", str(tmp_path / "nowhere.xml")), "nowhere.xml")
-
-    mixed = platform("scenes", "check", str(good), str(unknown), "--json")
-    assert mixed.returncode == 1
-    report = json.loads(mixed.stdout)
-    assert [f["ok"] for f in report["files"]] == [True, False]
 
 
 def test_list_and_categories_json():
@@ -72,12 +79,13 @@ def test_list_and_categories_json():
     assert any(c["split"] == "unseen" for c in categories)
 
 
-def test_generate_cli_is_byte_identical(tmp_path):
-    for out in ("a", "b"):
-        result = platform("scenes", "generate", "--seed", "3", "--rooms", "3", "--out", str(tmp_path / out))
-        assert result.returncode == 0, result.stderr
-    a = (tmp_path / "a" / "apartment_3.xml").read_bytes()
-    assert a == (tmp_path / "b" / "apartment_3.xml").read_bytes()
+def test_generate_cli_writes_the_generator_bytes(tmp_path):
+    result = platform("scenes", "generate", "--seed", "3", "--rooms", "3", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    scene = generate(3, rooms=3)
+    assert (tmp_path / "apartment_3.xml").read_bytes() == scene.xml
+    for relative, data in scene.files.items():
+        assert (tmp_path / relative).read_bytes() == data
     assert_clean_failure(platform("scenes", "generate", "--seed", "1", "--rooms", "9", "--out", str(tmp_path)),
                          "--rooms")
 

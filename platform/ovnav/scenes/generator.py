@@ -87,7 +87,7 @@ def _structure(world: ET.Element, plan: layout.FloorPlan, floors: list[str], rng
     for index, room in enumerate(plan.rooms):
         r = room.rect
         warm = rng.uniform(0.0, 0.08)
-        level = rng.uniform(0.35, 0.55)
+        level = rng.uniform(0.45, 0.65)
         sub(world, "light", name=f"light_{index}", pos=fmt((r.x0 + r.x1) / 2, (r.y0 + r.y1) / 2, 2.3),
             dir="0 0 -1", diffuse=fmt(level + warm, level, level - warm), specular="0.05 0.05 0.05",
             attenuation="1 0.08 0", castshadow="false")
@@ -114,7 +114,7 @@ def _document(name: str, plan: layout.FloorPlan, placed: list[Placed], seed: int
     sub(root, "compiler", angle="degree")
     visual = sub(root, "visual")
     sub(visual, "quality", shadowsize="0", offsamples="0")
-    sub(visual, "headlight", ambient="0.3 0.3 0.3", diffuse="0.25 0.25 0.25", specular="0 0 0")
+    sub(visual, "headlight", ambient="0.35 0.35 0.35", diffuse="0.3 0.3 0.3", specular="0 0 0")
     sub(root, "default").append(ET.Element("geom", {"condim": "3", "friction": "0.8 0.02 0.001"}))
     asset = sub(root, "asset")
     floors = _materials(asset, plan, rng)

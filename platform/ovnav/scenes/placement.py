@@ -24,6 +24,15 @@ DOOR_DEPTH_M = 1.0
 SURFACE_GAP_M = 0.002
 """Gap between a supporting top and the object on it."""
 _TRIES = 60
+HARD_TOPS = ("table", "desk", "cabinet", "dresser", "nightstand", "kitchen_counter")
+SOFT_TOPS = ("sofa", "bed", "bench")
+SUPPORTS: dict[str, tuple[str, ...]] = {
+    "pillow": SOFT_TOPS, "teddy_bear": SOFT_TOPS,
+    "laptop": ("desk", "table", "bed"),
+    "microwave": ("kitchen_counter",), "kettle": ("kitchen_counter", "table"),
+    "tv": ("cabinet", "dresser", "desk"),
+}
+"""Which tops each SURFACE category may stand on (others: any of ``HARD_TOPS``)."""
 
 
 @dataclass(frozen=True)
@@ -225,8 +234,9 @@ class RoomPlacer:
 
     def on_surface(self, model: ObjectModel) -> int | None:
         """Put ``model`` on the top of an object in this room."""
+        allowed = SUPPORTS.get(model.category.key, HARD_TOPS)
         supports = [i for i, p in enumerate(self.placed) if p.room == self.room_index
-                    and p.model.top_rect is not None and p.support is None]
+                    and p.model.top_rect is not None and p.support is None and p.model.category.key in allowed]
         if not supports:
             return None
         (x0, y0, z0), (x1, y1, _) = model.bounds
