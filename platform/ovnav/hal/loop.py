@@ -127,7 +127,9 @@ def run_navigation(robot: Robot, policy, goals: list[str], masker: Masker, execu
                     result.trajectory_true.append(tuple(float(v) for v in odom["gt.pose"]))
                 if recorder is not None and sent:  # stamped with its step, so a replay finds it there
                     recorder.write(T.CMD_VEL, {"action": decision.action.name, "twists": len(sent),
-                                               "last": sent[-1], "collided": action_result.collided},
+                                               "last": sent[-1], "collided": action_result.collided,
+                                               "max_linear_mps": max(abs(t["linear_mps"]) for t in sent),
+                                               "max_angular_radps": max(abs(t["angular_radps"]) for t in sent)},
                                    t_ns)
                 prev = decision.action
             record.duration_s = robot.now_s() - start_s

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ovnav.errors import UserError
 from ovnav.hal.config import RobotConfig, load_config
 from ovnav.hal.contract import (LIDAR_FEATURES, ODOMETRY_FEATURES, Feature, Robot, StaleSensor,
                                 camera_features)
@@ -36,10 +37,11 @@ class RealRobot(Robot):
     """Closed-loop motion runs at the odometry rate (20 Hz)."""
 
     def __init__(self, config: RobotConfig | None = None, max_speed_mps: float | None = None,
-                 camera_wait_s: float = 1.0):
+                 camera_wait_s: float = 1.0, startup_timeout_s: float = 5.0):
         self.config = config if config is not None else load_config()
         self.guard = SafetyGuard(self.config.safety, max_speed_mps)
         self.camera_wait_s = camera_wait_s
+        self.startup_timeout_s = startup_timeout_s
         self.base = _load(BASE_TRANSPORTS[self.config.create3.transport])(self.config.create3)
         self.camera = None
         self.lidar = None
@@ -80,6 +82,7 @@ class RealRobot(Robot):
                 if device is not None:
                     device.connect()
                     started.append(device)
+            self._wait_for_sensors()
         except BaseException:
             for device in reversed(started):
                 device.disconnect()
@@ -90,6 +93,21 @@ class RealRobot(Robot):
         self._stop.clear()
         self._thread = threading.Thread(target=self._safety_loop, name="safety", daemon=True)
         self._thread.start()
+
+    def _wait_for_sensors(self) -> None:
+        """Every enabled sensor delivers once before the robot may move (a UserError says which did not)."""
+        timeout_s = self.startup_timeout_s
+        cfg = self.config
+        if not self.base.wait_for("odom", timeout_s):
+            raise UserError(f"no odometry from the Create 3 within {timeout_s} s (DDS domain {cfg.create3.domain_id}, "
+                            f"namespace {cfg.create3.namespace!r}, interface {cfg.create3.network_interface!r}); check "
+                            f"[create3] in {cfg.source} and that the robot's RMW is Cyclone DDS")
+        for name, device in (("ZED X", self.camera), ("MID-360", self.lidar)):
+            if device is not None:
+                try:
+                    device.read(timeout_s=timeout_s)
+                except TimeoutError as err:
+                    raise UserError(f"{name}: {err}; check its section in {cfg.source}") from None
 
     def _sensor_times(self) -> tuple[tuple, dict[str, float]]:
         state = self.base.state()

@@ -22,6 +22,7 @@ from ovnav.errors import UserError
 from ovnav.hal.contract import BACKENDS, Robot, backend_class
 from ovnav.hal.loop import RunResult, run_navigation
 from ovnav.hal.safety import Terminated, stop_on_signals
+from ovnav.recording import topics as T
 
 DEFAULT_SCENE = "studio"
 DEFAULT_SEGMENTER = {"sim": "gt", "real": "embedded", "replay": "recorded"}
@@ -143,11 +144,14 @@ def navigate(args: argparse.Namespace, robot: Robot, policy, goals: list[str], o
                 judge = sim_judge(robot)
             executor = robot.execute_recorded if args.backend == "replay" else (lambda a: execute_action(robot, a))
             if recorder is not None:
-                recorder.write("/run", {"backend": args.backend, "scene": args.scene, "policy": policy.name,
+                recorder.write(T.RUN, {"backend": args.backend, "scene": args.scene, "policy": policy.name,
                                         "goals": goals, "segmenter": segmenter}, int(robot.now_s() * 1e9))
             result = run_navigation(robot, policy, goals, masker, executor, embed, args.max_steps, recorder, judge,
                                     live=not args.quiet, lidar_map=lidar_map, on_step=on_step)
-            result.picture = topdown_picture(args, robot, result, lidar_map)
+            if recorder is not None:
+                recorder.write(T.RUN, {"summary": result.summary()}, int(robot.now_s() * 1e9))
+            if args.topdown is not None:
+                result.picture = topdown_picture(args, robot, result, lidar_map)
     except (KeyboardInterrupt, Terminated) as stop:
         result.interrupted = f"stopped by {type(stop).__name__}"
         raise

@@ -1,0 +1,116 @@
+"""``platform run --backend sim`` end to end, then the recording replayed (``platform replay`` and
+``platform run --backend replay``) with a random policy and an OVSegDT checkpoint."""
+
+import json
+
+import numpy as np
+import pytest
+from safetensors.torch import save_file
+
+from ovnav.cli import main
+from ovnav.hal.policies import CheckpointPolicy
+from ovnav.recording import topics as T
+from ovnav.recording.reader import read_recording
+
+
+@pytest.fixture(scope="module")
+def sim_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("simrun")
+    code = main(["run", "--backend", "sim", "--scene", "studio", "--policy", "expert", "--goal", "bed",
+                 "--goal", "tv", "--max-steps", "40", "--record", str(out / "run.mcap"),
+                 "--topdown", str(out / "top.png"), "--quiet", "--json"])
+    return code, out
+
+
+@pytest.fixture(scope="module")
+def tiny_policy_dir(tmp_path_factory):
+    from ovnav.policy.config import preset
+    from ovnav.policy.model import OVSegDT
+
+    out = tmp_path_factory.mktemp("tiny")
+    cfg = preset("tiny")
+    save_file({k: v.contiguous() for k, v in OVSegDT(cfg).state_dict().items()}, str(out / "model.safetensors"))
+    (out / "config.json").write_text(cfg.to_json(), encoding="utf-8")
+    return out
+
+
+def test_expert_reaches_sequential_goals_and_records(sim_run):
+    code, out = sim_run
+    assert code == 0
+    rec = read_recording(out / "run.mcap")
+    assert rec.complete
+    steps = rec.topic(T.STEP)
+    goals = [s.message["goal"] for s in steps]
+    assert goals[0] == "bed" and goals[-1] == "tv"
+    assert [s.message["action"] for s in steps if s.message["action"] == 0] == [0, 0]  # one STOP per goal
+    n = len(steps)
+    assert len(rec.topic(T.RGB)) == len(rec.topic(T.GOAL_MASK)) == len(rec.topic(T.LIDAR)) == n
+    assert any(np.frombuffer(m.message.data, np.uint8).any() for m in rec.topic(T.GOAL_MASK))  # GT goal masks seen
+    assert len(rec.topic(T.CMD_VEL)) == n - 2
+    poses = [(m.message.translation.x, m.message.translation.y) for m in rec.topic(T.TF)]
+    assert np.linalg.norm(np.subtract(poses[-1], poses[0])) > 0.5
+    import cv2
+
+    picture = cv2.imread(str(out / "top.png"))
+    assert picture is not None and picture.shape[0] > 100
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("short")
+    code = main(["run", "--backend", "sim", "--policy", "expert", "--goal", "bed", "--max-steps", "20",
+                 "--topdown", str(out / "t.png"), "--quiet", "--json", "--max-speed", "0.2",
+                 "--record", str(out / "short.mcap")])
+    return code, out
+
+
+def test_sim_summary_reports_success(short_run, capfd):
+    code, out = short_run
+    assert code == 0
+    rec = read_recording(out / "short.mcap")
+    assert rec.topic(T.STEP)[-1].message["action"] == 0
+    goal = rec.topic(T.RUN)[-1].message["summary"]["goals"][0]
+    assert goal["stopped"] and goal["success"] and goal["distance_m"] <= 0.25
+    # --max-speed 0.2: no twist above it was sent, and the forward moves did use it
+    fastest = max(m.message["max_linear_mps"] for m in rec.topic(T.CMD_VEL))
+    assert 0.15 < fastest <= 0.2 + 1e-9
+
+
+def test_replay_agreement(sim_run, capsys, tmp_path):
+    _, out = sim_run
+    capsys.readouterr()
+    assert main(["replay", str(out / "run.mcap"), "--policy", "random", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    n = len(read_recording(out / "run.mcap").topic(T.STEP))
+    assert report["steps"] == report["recorded_steps"] == n and report["recording_complete"]
+    assert 0.0 <= report["agreement"] <= 1.0
+    assert np.array(report["confusion_recorded_x_policy"]).sum() == n
+    # the same loop through 'platform run --backend replay', lidar occupancy picture from the recorded clouds
+    assert main(["run", "--backend", "replay", "--log", str(out / "run.mcap"), "--policy", "random",
+                 "--topdown", str(tmp_path / "replay.png"), "--quiet", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert [g["goal"] for g in summary["goals"]] == ["bed", "tv"]
+    assert sum(g["steps"] for g in summary["goals"]) == n
+    assert (tmp_path / "replay.png").is_file()
+
+
+def test_checkpoint_policy_replays_a_recording(short_run, tiny_policy_dir, capsys):
+    _, out = short_run
+    capsys.readouterr()
+    assert main(["replay", str(out / "short.mcap"), "--policy", str(tiny_policy_dir), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["steps"] == report["recorded_steps"]
+    policy = CheckpointPolicy(tiny_policy_dir)
+    policy.reset("bed")
+    decision = policy.act({"rgb": np.zeros((64, 48, 3), np.uint8), "goal_mask": np.zeros((64, 48), np.uint8),
+                           "goal_embedding": np.zeros(policy.config.text_dim, np.float32), "prev_action": 0})
+    assert decision.probs.shape == (4,) and decision.probs.sum() == pytest.approx(1.0, abs=1e-5)
+
+
+def test_bad_inputs_are_user_errors(tmp_path, capsys):
+    assert main(["run", "--backend", "sim", "--policy", "expert", "--goal", "unicorn", "--quiet"]) == 2
+    assert "unicorn" in capsys.readouterr().err
+    assert main(["run", "--backend", "replay", "--goal", "x"]) == 2
+    assert "--log" in capsys.readouterr().err
+    assert main(["run", "--backend", "sim", "--policy", str(tmp_path), "--goal", "bed", "--quiet"]) == 2
+    assert "config.json" in capsys.readouterr().err
