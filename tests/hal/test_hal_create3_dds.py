@@ -82,3 +82,31 @@ def test_ir_intensity_rises_near_a_wall(domain_id):
             link.disconnect()
     assert len(state.ir_intensity) == 7
     assert state.ir_intensity.max() > 0
+
+
+def test_watchdog_zeroes_a_stalled_policy_and_a_stalled_odometry(domain_id):
+    with FakeCreate3(domain_id) as fake:
+        robot = RealRobot(robot_config(domain_id))
+        with robot:
+            robot.send_action({"linear_mps": 0.2, "angular_radps": 0.0})
+            time.sleep(0.3)
+            assert fake.last_command()[1] == pytest.approx(0.2)
+            time.sleep(0.6)  # the policy says nothing for > 0.5 s
+            assert fake.last_command()[1:] == (0.0, 0.0)
+            assert robot.last_command.reason == "policy stalled"
+            robot.send_action({"linear_mps": 0.2, "angular_radps": 0.0})
+            fake.stop()  # the robot's odometry goes silent
+            time.sleep(0.8)
+            assert robot.send_action({"linear_mps": 0.2, "angular_radps": 0.0})["linear_mps"] == 0.0
+            assert robot.last_command.reason == "odom stalled"
+
+
+def test_an_exception_in_the_loop_still_ends_with_zero(domain_id):
+    with FakeCreate3(domain_id) as fake:
+        with pytest.raises(RuntimeError, match="policy crashed"):
+            with RealRobot(robot_config(domain_id)) as robot:
+                robot.send_action({"linear_mps": 0.25, "angular_radps": 1.0})
+                time.sleep(0.2)
+                raise RuntimeError("policy crashed")
+        time.sleep(0.1)
+        assert fake.last_command()[1:] == (0.0, 0.0)
