@@ -87,3 +87,28 @@ def test_sigterm_ends_with_zero_twist_seen_by_the_robot(domain_id):
         assert child.returncode != 0 and "Terminated" in stderr
         assert fake.last_command()[1:] == (0.0, 0.0)
         assert fake.velocity[0] < 0.2
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_platform_run_stops_the_robot_on_signals(domain_id, tmp_path, sig, code):
+    config = tmp_path / "robot.toml"
+    config.write_text(f'[create3]\ndomain_id = {domain_id}\nnetwork_interface = "lo"\n'
+                      "[zedx]\nenabled = false\n[mid360]\nenabled = false\n")
+    command = [sys.executable, "-m", "ovnav", "run", "--backend", "real", "--robot-config", str(config),
+               "--policy", "random", "--segmenter", "none", "--quiet", "--topdown", str(tmp_path / "map.png")]
+    command += [arg for _ in range(30) for arg in ("--goal", "white box")]
+    with FakeCreate3(domain_id) as fake:
+        child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 20
+            while time.monotonic() < deadline and not (fake.last_command() and any(fake.last_command()[1:])):
+                time.sleep(0.02)
+            assert fake.last_command() and any(fake.last_command()[1:]), "the robot never moved"
+            child.send_signal(sig)
+            _, stderr = child.communicate(timeout=15)
+        finally:
+            child.kill()
+        time.sleep(0.1)
+        assert child.returncode == code, stderr
+        assert "Traceback" not in stderr
+        assert fake.last_command()[1:] == (0.0, 0.0)
