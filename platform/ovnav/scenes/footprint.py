@@ -113,13 +113,23 @@ def band_points(vertices: np.ndarray, z_min_m: float, z_max_m: float) -> np.ndar
 
 
 def convex_hull_2d(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (K, 2) of ``points`` (monotone chain); K is 1 or 2 for
-    degenerate input (a point, a segment), 0 for none."""
+    """Counter-clockwise convex hull (K, 2) of ``points``; K is 1 or 2 for degenerate input (a point,
+    a segment), 0 for none."""
+    from scipy.spatial import ConvexHull, QhullError
+
     if len(points) == 0:
         return points.reshape(0, 2)
+    if len(points) >= 3:
+        try:
+            return points[ConvexHull(points).vertices]
+        except QhullError:
+            pass
     unique = np.unique(np.round(points, 12), axis=0)
-    if len(unique) <= 2:
-        return unique
+    return unique if len(unique) <= 2 else _monotone_chain(unique)
+
+
+def _monotone_chain(unique: np.ndarray) -> np.ndarray:
+    """Counter-clockwise hull of sorted unique points; collinear input gives its two end points."""
 
     def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
