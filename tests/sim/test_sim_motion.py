@@ -8,6 +8,7 @@ import pytest
 
 from ovnav.sim import robot
 from ovnav.sim.actions import FORWARD_STEP_M, TILT_STEP_DEG, TURN_STEP_DEG, Action
+from ovnav.sim.motion import MotionConfig, execute
 from ovnav.sim.odometry import wrap_angle
 from ovnav.sim.world import World
 
@@ -152,3 +153,49 @@ def test_tilt_turns_the_camera_view_up():
     mujoco.mj_forward(world.model, world.data)
     pitch = math.degrees(math.asin(view()[2]))
     assert pitch == pytest.approx(TILT_STEP_DEG, abs=0.1)
+
+
+class _FakeBase:
+    """A robot whose odometry moves by ``step_m`` / ``step_rad`` per control period, whatever it is told."""
+
+    control_period_s = 0.05
+
+    def __init__(self, step_m: float = 0.0, step_rad: float = 0.0):
+        self.pose = [0.0, 0.0, 0.0]
+        self.step = (step_m, step_rad)
+        self.time = 0.0
+        self.halts = 0
+
+    def odometry_pose(self):
+        return tuple(self.pose)
+
+    def odometry_speed(self):
+        return self.step[0] / self.control_period_s, self.step[1] / self.control_period_s
+
+    def drive(self, v_mps, omega_radps):
+        self.time += self.control_period_s
+        self.pose[0] += self.step[0]
+        self.pose[2] += self.step[1]
+        return False
+
+    def halt(self):
+        self.halts += 1
+
+    def bumper_pressed(self):
+        return False
+
+    def now_s(self):
+        return self.time
+
+
+@pytest.mark.parametrize("step_m", [0.0, -0.002])
+def test_a_forward_move_without_progress_is_a_collision(step_m):
+    base = _FakeBase(step_m=step_m)
+    result = execute(base, Action.MOVE_FORWARD)
+    assert result.collided and base.halts >= 1
+    assert result.duration_s <= MotionConfig().stall_window_s + MotionConfig().settle_max_s + 0.11
+
+
+def test_a_stalled_turn_is_a_collision():
+    base = _FakeBase(step_rad=-0.001)
+    assert execute(base, Action.TURN_LEFT).collided

@@ -52,7 +52,7 @@ class MotionConfig:
     """Yaw-rate correction per radian of heading error while driving forward."""
     stall_window_s: float = 0.5
     stall_progress_m: float = 0.005
-    """A forward move that gains less than this over ``stall_window_s`` is blocked."""
+    """A forward move that gains less than this over ``stall_window_s`` (or is pushed back) is blocked."""
     stall_progress_deg: float = 1.0
     max_duration_s: float = 5.0
     settle_speed_mps: float = 0.002
@@ -134,6 +134,7 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
         raise ValueError(f"execute() runs motion actions only, not {action!r}")
 
     forward = action == Action.MOVE_FORWARD
+    direction = math.copysign(1.0, goal)
 
     def progress() -> float:
         x, y, yaw = base.odometry_pose()
@@ -160,7 +161,7 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
             blocked = True
             break
         history.append(progress())
-        if len(history) > stall_ticks and abs(history[-1] - history[-1 - stall_ticks]) < stall_progress:
+        if len(history) > stall_ticks and direction * (history[-1] - history[-1 - stall_ticks]) < stall_progress:
             base.halt()
             blocked = True
             break
