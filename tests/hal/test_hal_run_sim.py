@@ -5,7 +5,6 @@ import json
 
 import numpy as np
 import pytest
-from safetensors.torch import save_file
 
 from ovnav.cli import main
 from ovnav.hal.policies import CheckpointPolicy
@@ -24,14 +23,10 @@ def sim_run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def tiny_policy_dir(tmp_path_factory):
-    from ovnav.policy.config import preset
-    from ovnav.policy.model import OVSegDT
+    from ovnav.policy.checkpoint import save_checkpoint
+    from ovnav.policy.model import build_policy
 
-    out = tmp_path_factory.mktemp("tiny")
-    cfg = preset("tiny")
-    save_file({k: v.contiguous() for k, v in OVSegDT(cfg).state_dict().items()}, str(out / "model.safetensors"))
-    (out / "config.json").write_text(cfg.to_json(), encoding="utf-8")
-    return out
+    return save_checkpoint(tmp_path_factory.mktemp("tiny") / "tiny", build_policy("tiny"), data="random init")
 
 
 def test_expert_reaches_sequential_goals_and_records(sim_run):
@@ -113,4 +108,4 @@ def test_bad_inputs_are_user_errors(tmp_path, capsys):
     assert main(["run", "--backend", "replay", "--goal", "x"]) == 2
     assert "--log" in capsys.readouterr().err
     assert main(["run", "--backend", "sim", "--policy", str(tmp_path), "--goal", "bed", "--quiet"]) == 2
-    assert "config.json" in capsys.readouterr().err
+    assert "model.safetensors" in capsys.readouterr().err

@@ -42,16 +42,10 @@ def _free_ports(n: int) -> list[int]:
 
 
 def _tiny_policy_dir(out: Path) -> Path:
-    from safetensors.torch import save_file
+    from ovnav.policy.checkpoint import save_checkpoint
+    from ovnav.policy.model import build_policy
 
-    from ovnav.policy.config import preset
-    from ovnav.policy.model import OVSegDT
-
-    cfg = preset("tiny")
-    model = OVSegDT(cfg)
-    save_file({k: v.contiguous() for k, v in model.state_dict().items()}, str(out / "model.safetensors"))
-    (out / "config.json").write_text(cfg.to_json(), encoding="utf-8")
-    return out
+    return save_checkpoint(out / "tiny", build_policy("tiny"), data="random init (bench)")
 
 
 def _build_policy(name: str, workdir: Path):

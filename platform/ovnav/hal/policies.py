@@ -1,14 +1,13 @@
 """What drives the loop: a navigation policy that maps an observation to a discrete action.
 
-The kinds: ``random`` (a seeded baseline), ``expert`` (the nav helper's privileged teacher; sim only, it reads the
-true pose and the scene's grid) and a checkpoint directory of an OVSegDT policy (``config.json`` +
-``model.safetensors``), run with the policy package's ``PolicyRunner`` (the cached window of 100
-steps). Every policy gets the navigation observation of ``ovnav.nav.env`` (``rgb``, ``goal_mask``,
-``goal_embedding``, ``prev_action``, ``goal_text``) plus the robot's own keys, and returns a
-``Decision`` with the action probabilities and value when it has them (recorded in MCAP).
+The kinds: ``random`` (a seeded baseline), ``expert`` (the nav helper's privileged teacher; sim
+only, it reads the true pose and the scene's grid) and a checkpoint directory of an OVSegDT policy
+(``ovnav.policy.checkpoint``), run with the policy package's ``NavigationPolicy`` (the cached window
+of 100 steps). Every policy gets the navigation observation of ``ovnav.nav.env`` (``rgb``,
+``goal_mask``, ``goal_embedding``, ``prev_action``, ``goal_text``) plus the robot's own keys, and
+returns a ``Decision`` with the action probabilities and value when it has them (recorded in MCAP).
 """
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -118,51 +117,22 @@ class RandomPolicy:
 
 
 class CheckpointPolicy:
-    """An OVSegDT policy directory (``config.json``, ``model.safetensors``), greedy on its logits."""
+    """A trained OVSegDT checkpoint through the policy package's ``NavigationPolicy`` (greedy unless ``sample``)."""
 
-    def __init__(self, path: str | Path, device: str = "cpu", sample: bool = False, seed: int = 0):
-        import torch
-        from safetensors.torch import load_file
+    def __init__(self, path: str | Path, sample: bool = False, seed: int = 0):
+        from ovnav.policy.navigator import NavigationPolicy
 
-        from ovnav.policy.config import config_from_dict
-        from ovnav.policy.image_encoder import build_image_encoder
-        from ovnav.policy.inference import PolicyRunner
-        from ovnav.policy.model import OVSegDT
-
-        path = Path(path)
-        config_file, weights_file = path / "config.json", path / "model.safetensors"
-        if not (config_file.is_file() and weights_file.is_file()):
-            raise UserError(f"--policy {path}: expected a policy directory with config.json and model.safetensors "
-                            "(or --policy expert in sim)")
-        self.name = path.name
-        self.config = config_from_dict(json.loads(config_file.read_text(encoding="utf-8")), str(config_file))
+        self.name = Path(path).name
+        self.policy = NavigationPolicy(path, sample=sample, seed=seed)
+        self.config = self.policy.config
         self.text_encoder = self.config.text_encoder
-        model = OVSegDT(self.config)
-        model.load_state_dict(load_file(str(weights_file)))
-        self.encoder = build_image_encoder(self.config.image_encoder)
-        self.runner = PolicyRunner(model, n_envs=1, device=device)
-        self.sample = sample
-        self._torch = torch
-        self._generator = torch.Generator().manual_seed(seed)
 
     def reset(self, goal_text: str) -> None:
-        self.runner.reset()
+        self.policy.reset()
 
     def act(self, obs: dict[str, Any]) -> Decision:
-        from ovnav.learning.ovsegdt_agent import resize_mask
-
-        torch = self._torch
-        features = self.encoder.features(torch.as_tensor(np.asarray(obs["rgb"]))[None])
-        mask = resize_mask(np.asarray(obs["goal_mask"])[None], self.config.mask_px)
-        text = torch.as_tensor(np.asarray(obs["goal_embedding"], np.float32))[None]
-        prev = torch.tensor([int(obs["prev_action"])])
-        logits, values = self.runner.act(features, text, prev, mask)
-        probs = torch.softmax(logits[0].float(), dim=-1)
-        if self.sample:
-            index = int(torch.multinomial(probs, 1, generator=self._generator))
-        else:
-            index = int(torch.argmax(probs))
-        return Decision(Action(index), probs.numpy(), float(values[0]))
+        action, probs, value = self.policy.decide(obs)
+        return Decision(Action(action), probs, value)
 
 
 def resolve_policy_path(name: str) -> Path:
