@@ -4,7 +4,9 @@ import mujoco
 import pytest
 
 from ovnav.errors import UserError
+from ovnav.paths import SCENES_DIR
 from ovnav.scenes.checks import check_scene, penetrations
+from ovnav.scenes.generator import generate
 from ovnav.scenes.library import resolve_scene, shipped_scenes
 
 SCENES = shipped_scenes()
@@ -30,7 +32,16 @@ def test_scene_passes_check_and_objects_do_not_interpenetrate(path):
     report = check_scene(path)
     assert report["ok"], report["problems"]
     assert report["objects"] >= 10
-    assert penetrations(path) == []
+    assert report["notes"] == [] and penetrations(path) == []
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_shipped_apartments_are_the_generator_output(seed):
+    """Regenerate with 'platform scenes generate --seed N --out scenes' after changing the generator."""
+    scene = generate(seed)
+    assert (SCENES_DIR / f"apartment_{seed}.xml").read_bytes() == scene.xml
+    for relative, data in scene.files.items():
+        assert (SCENES_DIR / relative).read_bytes() == data
 
 
 def test_resolve_scene_by_name_and_path():

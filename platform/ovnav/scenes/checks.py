@@ -128,12 +128,16 @@ def penetrations(path: str | Path, tolerance_m: float = PENETRATION_M) -> list[t
 
 
 def check_scene(path: str | Path) -> dict:
-    """Run every check on one file; ``{"path", "ok", "problems", "objects", "categories", ...}``."""
+    """Run every check on one file; ``{"path", "ok", "problems", "notes", "objects", "categories", ...}``.
+
+    ``notes`` lists objects that interpenetrate (a pillow sunk into a bed may be intended, so it does
+    not fail the check).
+    """
     path = Path(path)
     try:
         scene = load_scene(path)
     except UserError as err:
-        return {"path": str(path), "ok": False, "problems": [str(err)], "objects": 0, "categories": 0}
+        return {"path": str(path), "ok": False, "problems": [str(err)], "notes": [], "objects": 0, "categories": 0}
     problems = warnings_after_steps(scene.model)
     problems += unlabelled_lookalikes(scene.model)
     if not scene.labels.instances:
@@ -142,9 +146,25 @@ def check_scene(path: str | Path) -> dict:
         grid_summary = {}
     else:
         grid = occupancy_grid(scene.model)
-        problems += unreachable_objects(scene.model, scene.labels, grid)
         main = grid.largest_component()
+        if not main.any():
+            problems.append("no floor a 0.17 m robot can stand on: the occupancy grid spans the scene's "
+                            "collidable geoms, so enclose the floor with walls; the floor must be a plane at z = 0 "
+                            "or boxes or meshes whose top is at z = 0 (height fields are not supported), with at "
+                            "least 0.34 m between obstacles")
+        else:
+            problems += unreachable_objects(scene.model, scene.labels, grid)
         grid_summary = {"navigable_m2": float(main.sum() * grid.resolution_m ** 2)}
-    return {"path": str(path), "ok": not problems, "problems": problems,
+    notes = [f"{a!r} and {b!r} interpenetrate by {depth * 1000:.0f} mm" for a, b, depth in _overlaps(path)]
+    return {"path": str(path), "ok": not problems, "problems": problems, "notes": notes,
             "objects": len(scene.labels.instances),
             "categories": len({i.category.key for i in scene.labels.instances}), **grid_summary}
+
+
+def _overlaps(path: Path) -> list[tuple[str, str, float]]:
+    """Interpenetrating object pairs, each once with its deepest contact (reported, not a failure)."""
+    deepest: dict[tuple[str, str], float] = {}
+    for a, b, depth in penetrations(path):
+        key = tuple(sorted((a, b)))
+        deepest[key] = max(depth, deepest.get(key, 0.0))
+    return [(a, b, depth) for (a, b), depth in sorted(deepest.items())]

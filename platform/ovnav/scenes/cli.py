@@ -129,7 +129,8 @@ def _check(args: argparse.Namespace) -> int:
         try:
             path = resolve_scene(text)
         except UserError as err:
-            reports.append({"path": text, "ok": False, "problems": [str(err)], "objects": 0, "categories": 0})
+            reports.append({"path": text, "ok": False, "problems": [str(err)], "notes": [], "objects": 0,
+                            "categories": 0})
             continue
         reports.append(check_scene(path))
     lines = []
@@ -140,6 +141,7 @@ def _check(args: argparse.Namespace) -> int:
         else:
             lines.append(f"FAIL  {r['path']}")
             lines += [f"      - {p}" for p in r["problems"]]
+        lines += [f"      note: {n}" for n in r["notes"]]
     failed = sum(not r["ok"] for r in reports)
     lines.append(f"{len(reports) - failed} of {len(reports)} scene files clean")
     emit({"files": reports, "ok": failed == 0}, args.json, "\n".join(lines))
