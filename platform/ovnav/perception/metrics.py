@@ -114,9 +114,13 @@ class SegMetrics:
     def add(self, pred: np.ndarray, gt: np.ndarray, category: str = "") -> str:
         """Score one frame, record it under ``category`` and return its outcome."""
         outcome, value = frame_outcome(pred, gt)
-        self.total.add(outcome, value)
-        self.per_category.setdefault(category, SegCounts()).add(outcome, value)
+        self.record(outcome, value, category)
         return outcome
+
+    def record(self, outcome: str, iou_value: float | None, category: str = "") -> None:
+        """Count an already scored frame (``frame_outcome``'s result) under ``category``."""
+        self.total.add(outcome, iou_value)
+        self.per_category.setdefault(category, SegCounts()).add(outcome, iou_value)
 
     def merge(self, other: "SegMetrics") -> None:
         self.total.merge(other.total)

@@ -150,6 +150,6 @@ def build_segmenter(
     backend = getattr(importlib.import_module(module_name), class_name)
     from ovnav.perception.calibration import load_thresholds
 
-    names = tuple(vocabulary_names) if vocabulary_names else default_vocabulary()
+    names = tuple(vocabulary.normalise(n) for n in vocabulary_names) if vocabulary_names else default_vocabulary()
     thresholds = load_thresholds(name, thresholds_path, default=backend.DEFAULT_THRESHOLD)
     return backend(vocabulary_names=names, thresholds=thresholds, weights=weights)
