@@ -133,3 +133,12 @@ def load_checkpoint(path: str | Path, device: torch.device | str = "cpu") -> Che
         summary = " ".join(str(err).split())[:600]
         raise UserError(f"{path / WEIGHTS_FILE} does not match {path / CONFIG_FILE}: {summary}") from err
     return Checkpoint(model.eval(), config, metadata, path)
+
+
+def load_navigation_policy(path: str | Path, seed: int = 0, sample: bool = False,
+                           image_weights: str | Path | None = None):
+    """The evaluator's hook (``ovnav.nav.evaluate.CHECKPOINT_HOOK``): a ``NavigationPolicy`` with
+    ``reset()`` and ``act(obs, env) -> int``; greedy unless ``sample`` (then seeded by ``seed``)."""
+    from ovnav.policy.navigator import NavigationPolicy
+
+    return NavigationPolicy(path, image_weights=image_weights, sample=sample, seed=seed)

@@ -26,6 +26,9 @@ from torch.nn import functional as F
 from ovnav.errors import UserError
 
 
+HF_PATCH_KEY = "embeddings.patch_embedding.weight"
+
+
 @dataclass(frozen=True)
 class ViTConfig:
     image_px: int = 256
@@ -120,8 +123,9 @@ class SiglipVisionTower(nn.Module):
 
 
 def hf_to_timm(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """Rename a Hugging Face ``SiglipVisionModel``/``SiglipModel`` state dict to this module's names."""
-    prefix = "vision_model."
+    """Rename a Hugging Face ``SiglipVisionModel``/``SiglipModel`` state dict to this module's names
+    (keys with or without the ``vision_model.`` prefix; the text tower's keys are dropped)."""
+    prefix = "vision_model." if HF_PATCH_KEY not in state else ""
     s = {k[len(prefix):]: v for k, v in state.items() if k.startswith(prefix)}
     out = {
         "patch_embed.proj.weight": s["embeddings.patch_embedding.weight"],
@@ -171,7 +175,7 @@ def load_siglip_vision(path: str | Path | None, cfg: ViTConfig = ViTConfig()) ->
         state = load_file(str(file))
     except Exception as err:  # noqa: BLE001 - a corrupt or foreign file
         raise UserError(f"cannot read {file} as safetensors ({err}): {how}") from err
-    if "vision_model.embeddings.patch_embedding.weight" in state:
+    if HF_PATCH_KEY in state or "vision_model." + HF_PATCH_KEY in state:
         state = hf_to_timm(state)
     state = {k: v for k, v in state.items() if not k.startswith("head.")}  # timm's classifier, unused
     tower = SiglipVisionTower(cfg)

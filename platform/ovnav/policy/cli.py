@@ -1,0 +1,115 @@
+"""Inspect, initialise and export OVSegDT policies (info, init, export).
+
+    platform policy info --config PRESET [--json]        parameters per component, total, trainable
+    platform policy info --checkpoint DIR [--json]       the same plus the checkpoint's metadata
+    platform policy init --config PRESET --out DIR       a randomly initialised checkpoint (seeded)
+    platform policy export (--checkpoint DIR | --config PRESET) --out FILE.onnx [--n-envs N]
+                                                         ONNX step graph, checked against PyTorch
+"""
+
+import argparse
+
+from ovnav.console import emit
+from ovnav.errors import UserError
+
+UNUSED_TOKEN_ROWS = 32_000
+"""The authors' code allocates a 32000 x d_model token table it never uses; the paper's "about 130M"
+includes it (112.8M + 16.4M), this implementation does not."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="action", required=True)
+    info = sub.add_parser("info", help="parameters per component, total and trainable")
+    _source(info)
+    info.add_argument("--json", action="store_true", help="print JSON")
+    init = sub.add_parser("init", help="write a randomly initialised checkpoint")
+    init.add_argument("--config", required=True, help="policy preset (see 'policy info')")
+    init.add_argument("--out", required=True, help="checkpoint directory to write")
+    init.add_argument("--seed", type=int, default=0, help="torch seed of the initialisation")
+    init.add_argument("--json", action="store_true", help="print JSON")
+    export = sub.add_parser("export", help="export the cached step graph to ONNX and check it")
+    _source(export)
+    export.add_argument("--out", required=True, help="output .onnx file")
+    export.add_argument("--n-envs", type=int, default=1, help="batch of the example inputs (the axis is dynamic)")
+    export.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _source(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_mutually_exclusive_group(required=True)
+    group.add_argument("--config", help="policy preset: ovsegdt-siglip, ovsegdt-lite0, cpu-small, tiny")
+    group.add_argument("--checkpoint", help="policy checkpoint directory")
+
+
+def _model(args: argparse.Namespace):
+    from ovnav.policy.checkpoint import load_checkpoint
+    from ovnav.policy.model import build_policy
+
+    if getattr(args, "checkpoint", None):
+        checkpoint = load_checkpoint(args.checkpoint)
+        return checkpoint.model, checkpoint.metadata
+    import torch
+
+    torch.manual_seed(getattr(args, "seed", 0))
+    return build_policy(args.config), None
+
+
+def _info(args: argparse.Namespace) -> int:
+    from ovnav.policy.checkpoint import load_checkpoint
+    from ovnav.policy.model import parameter_counts
+
+    metadata = None
+    if args.checkpoint:
+        checkpoint = load_checkpoint(args.checkpoint)
+        config, metadata = checkpoint.config, checkpoint.metadata
+    else:
+        from ovnav.policy.config import preset
+
+        config = preset(args.config)
+    counts = parameter_counts(config)
+    report = {
+        "config": args.config or args.checkpoint,
+        "image_encoder": config.image_encoder,
+        "text_encoder": config.text_encoder,
+        "parameters": counts["components"],
+        "total": counts["total"],
+        "trainable": counts["trainable"],
+        "frozen": counts["frozen"],
+        "total_with_authors_unused_token_table": counts["total"] + UNUSED_TOKEN_ROWS * config.d_model,
+        "config_fields": config.to_dict(),
+    }
+    if metadata is not None:
+        report["metadata"] = metadata
+    lines = [f"{report['config']}: image {config.image_encoder} ({config.image_dim}-d), text {config.text_encoder} "
+             f"({config.text_dim}-d), d_model {config.d_model}, {config.n_layers} layers x {config.n_heads} heads"]
+    lines += [f"  {name:<46} {n:>12,}" for name, n in counts["components"].items()]
+    lines += [f"  {'total':<46} {counts['total']:>12,}", f"  {'trainable':<46} {counts['trainable']:>12,}"]
+    emit(report, args.json, "\n".join(lines))
+    return 0
+
+
+def _init(args: argparse.Namespace) -> int:
+    from ovnav.policy.checkpoint import save_checkpoint
+
+    model, _ = _model(args)
+    path = save_checkpoint(args.out, model, steps=0, data="untrained (random initialisation)", seed=args.seed)
+    emit({"checkpoint": path, "config": args.config, "seed": args.seed}, args.json, f"wrote {path}")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from ovnav.policy.export import check_onnx, export_onnx
+
+    if args.n_envs < 1:
+        raise UserError(f"--n-envs must be >= 1 (got {args.n_envs})")
+    model, _ = _model(args)
+    path = export_onnx(model, args.out, args.n_envs)
+    max_abs_diff = check_onnx(model, path, n_envs=max(2, args.n_envs))
+    ok = max_abs_diff <= 1e-4
+    emit({"onnx": path, "max_abs_diff": max_abs_diff, "tolerance": 1e-4, "ok": ok}, args.json,
+         f"wrote {path}; onnxruntime vs PyTorch over {model.cfg.context + 5} steps: max |diff| {max_abs_diff:.2e}"
+         + ("" if ok else " (above 1e-4!)"))
+    return 0 if ok else 1
+
+
+def run(args: argparse.Namespace) -> int:
+    return {"info": _info, "init": _init, "export": _export}[args.action](args)

@@ -1,0 +1,70 @@
+"""A trained checkpoint as a single-environment navigation policy: observation dict -> action.
+
+Observation (the env's contract): ``rgb`` (H, W, 3) uint8, ``goal_mask`` (H, W) uint8 0/1,
+``goal_embedding`` (Dt,) float32 from the policy's text encoder, ``prev_action`` int token.
+The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
+``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
+"""
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from ovnav.errors import UserError
+from ovnav.policy.inference import PolicyRunner
+
+
+def squash_mask(mask: np.ndarray | torch.Tensor, size_px: int) -> torch.Tensor:
+    """(N, H, W) or (H, W) 0/1 masks -> (N, size, size) uint8, aspect not kept; a cell is 1 when any
+    pixel it covers is 1 (max pooling), so small distant goals survive the downscale."""
+    m = torch.as_tensor(np.asarray(mask)).to(torch.float32)
+    if m.ndim == 2:
+        m = m[None]
+    if m.shape[-2:] != (size_px, size_px):
+        m = F.adaptive_max_pool2d(m[:, None], (size_px, size_px))[:, 0]
+    return (m > 0).to(torch.uint8)
+
+
+class NavigationPolicy:
+    """Greedy (or seeded sampling) actions of a checkpoint for one environment."""
+
+    def __init__(self, path: str | Path, image_weights: str | Path | None = None, sample: bool = False,
+                 seed: int = 0, device: str = "cpu") -> None:
+        from ovnav.policy.checkpoint import load_checkpoint
+        from ovnav.policy.image_encoder import build_image_encoder
+
+        checkpoint = load_checkpoint(path, device)
+        self.config, self.metadata = checkpoint.config, checkpoint.metadata
+        self.encoder = build_image_encoder(self.config.image_encoder, image_weights)
+        self.runner = PolicyRunner(checkpoint.model, n_envs=1, device=device)
+        self.sample = sample
+        self._generator = torch.Generator().manual_seed(seed)
+
+    def reset(self) -> None:
+        """Start a new episode (clears the step cache)."""
+        self.runner.reset()
+
+    def decide(self, obs: dict[str, Any]) -> tuple[int, np.ndarray, float]:
+        """One step: (action index, action probabilities (A,), value estimate)."""
+        text = np.asarray(obs["goal_embedding"], dtype=np.float32)
+        if text.shape != (self.config.text_dim,):
+            raise UserError(f"goal_embedding has shape {text.shape}, but this policy was trained with the "
+                            f"'{self.config.text_encoder}' text encoder ({self.config.text_dim}-d); "
+                            f"set the env's text encoder to '{self.config.text_encoder}'")
+        features = self.encoder.features(np.asarray(obs["rgb"])[None])
+        mask = squash_mask(obs["goal_mask"], self.config.mask_px)
+        prev = torch.tensor([int(obs["prev_action"])])
+        logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask)
+        probs = torch.softmax(logits[0], dim=-1)
+        if self.sample:
+            action = int(torch.multinomial(probs, 1, generator=self._generator))
+        else:
+            action = int(torch.argmax(probs))
+        return action, probs.numpy(), float(values[0])
+
+    def act(self, obs: dict[str, Any], env: Any = None) -> int:
+        """The action index for ``obs`` (``env`` is accepted for the evaluator's interface and unused)."""
+        return self.decide(obs)[0]
