@@ -22,7 +22,7 @@
       <!-- Hull: contacts up to 12 mm away (the bumper travel plus the stopping distance of the bump reflex)
            are reported as inactive contacts (gap, MuJoCo >= 4 semantics) and exert no force. -->
       <default class="hull">
-        <geom mass="0" margin="0" gap="0.012"/>
+        <geom mass="0" margin="0" gap="0.012" condim="1" priority="1"/>
       </default>
       <default class="sensor_site">
         <site type="sphere" size="0.004" group="4" rgba="1 0.3 0 1"/>
@@ -48,12 +48,13 @@
       <geom name="bumper_band" class="visual" type="cylinder" size="0.1715 0.012" pos="0 0 0.035" material="bumper"/>
       <geom name="caster" type="sphere" size="0.01" pos="0.125 0 0.01" mass="0" condim="1" priority="1"
             friction="0 0 0" material="metal"/>
-      <!-- Sensor mast: massless here (the payload mount of the real robot is not documented). -->
-      <geom name="mast" class="hull" type="cylinder" fromto="-0.02 0 0.09 -0.02 0 1.29" size="0.0125" material="metal"/>
-      <geom name="lidar_housing" class="hull" type="cylinder" size="0.0325 0.03" pos="-0.02 0 0.45" material="lidar"/>
-      <geom name="camera_housing" class="visual" type="box" size="0.015 0.045 0.02" pos="-0.005 0 1.31" material="camera"/>
-      <camera name="camera" pos="0.012 0 1.31" xyaxes="0 -1 0 0 0 1" fovy="68.6"/>
-      <site name="lidar" class="sensor_site" pos="-0.02 0 0.46"/>
+      <!-- Sensor mast on the turning axis (it never sweeps into obstacles when turning in place);
+           massless (the payload mount of the real robot is not documented). -->
+      <geom name="mast" class="hull" type="cylinder" fromto="0 0 0.09 0 0 1.29" size="0.0125" material="metal"/>
+      <geom name="lidar_housing" class="hull" type="cylinder" size="0.0325 0.03" pos="0 0 0.45" material="lidar"/>
+      <geom name="camera_housing" class="visual" type="box" size="0.015 0.045 0.02" pos="0 0 1.31" material="camera"/>
+      <camera name="camera" pos="0.016 0 1.31" xyaxes="0 -1 0 0 0 1" fovy="68.6"/>
+      <site name="lidar" class="sensor_site" pos="0 0 0.46"/>
       <site name="imu" class="sensor_site" pos="0 0 0.05"/>
       <site name="cliff_front_left" class="sensor_site" pos="0.16 0.045 0.02" zaxis="0 0 -1"/>
       <site name="cliff_front_right" class="sensor_site" pos="0.16 -0.045 0.02" zaxis="0 0 -1"/>

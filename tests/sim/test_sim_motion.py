@@ -4,8 +4,11 @@ collisions without sliding, STOP, camera tilt."""
 import math
 
 import mujoco
+import numpy as np
 import pytest
 
+from ovnav.scenes.library import shipped_scenes
+from ovnav.scenes.occupancy import occupancy_grid
 from ovnav.sim import robot
 from ovnav.sim.actions import FORWARD_STEP_M, TILT_STEP_DEG, TURN_STEP_DEG, Action
 from ovnav.sim.motion import MotionConfig, execute
@@ -49,6 +52,39 @@ def test_forward_and_turns_are_accurate_on_the_shipped_floor():
             assert distance_m < 0.01
         assert 0.3 < result.duration_s < 2.0
         assert result.moved_m == pytest.approx(distance_m if action == Action.MOVE_FORWARD else 0, abs=0.005)
+
+
+def _two_shipped_scenes():
+    """The hand-written studio and one generated apartment."""
+    scenes = sorted(shipped_scenes())
+    studio = [path for path in scenes if path.name == "studio.xml"]
+    generated = [path for path in scenes if path.name != "studio.xml"]
+    assert studio and generated, "the scenes folder must ship the studio and generated apartments"
+    return [studio[0], generated[0]]
+
+
+@pytest.mark.parametrize("scene_index", [0, 1])
+def test_actions_are_accurate_in_shipped_scenes(scene_index):
+    world = World(_two_shipped_scenes()[scene_index])
+    grid = occupancy_grid(world.model, exclude_geoms=_robot_geoms(world))
+    rows, cols = np.nonzero(grid.navigable)
+    rng = np.random.default_rng(0)
+    cell = rng.integers(len(rows))
+    world.reset(*grid.cell_to_world(rows[cell], cols[cell]), rng.uniform(-math.pi, math.pi))
+    for action in rng.choice([Action.MOVE_FORWARD, Action.MOVE_FORWARD, Action.TURN_LEFT, Action.TURN_RIGHT], 30):
+        before = world.pose()
+        result = world.execute(action)
+        distance_m, turn_deg = _moved(before, world.pose())
+        if result.collided:
+            continue
+        if action == Action.MOVE_FORWARD:
+            assert distance_m == pytest.approx(FORWARD_STEP_M, abs=0.01)
+        else:
+            assert abs(turn_deg) == pytest.approx(TURN_STEP_DEG, abs=1.0)
+
+
+def _robot_geoms(world: World) -> list[int]:
+    return [g for g in range(world.model.ngeom) if world.model.geom(g).name.startswith(robot.ROBOT_PREFIX)]
 
 
 def test_blocked_forward_is_a_collision_and_stops_at_the_wall(tmp_path):

@@ -39,12 +39,12 @@ TIMESTEP_S = 0.005
 CONTROL_PERIOD_S = 0.02
 """The rate of the base controller, odometry and the action loop (50 Hz, 4 physics steps)."""
 
-# Mast: the camera is on top, the lidar part way up. Heights above the floor.
-MAST_X_M = -0.02
+# Mast on the turning axis: the camera is on top, the lidar part way up. Heights above the floor.
+MAST_X_M = 0.0
 MAST_RADIUS_M = 0.0125
 MAST_BOTTOM_M = 0.09
-CAMERA_X_M = 0.012
-CAMERA_HOUSING_X_M = -0.005
+CAMERA_X_M = 0.016
+CAMERA_HOUSING_X_M = 0.0
 LIDAR_HEIGHT_M = 0.46
 TILT_LIMIT_DEG = 60.0
 """LOOK_UP / LOOK_DOWN keep the camera pitch within +- this."""
