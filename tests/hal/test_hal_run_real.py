@@ -63,6 +63,9 @@ def test_run_real_backend_end_to_end(tmp_path, domain_id, lidar_config, fake_pyz
     cloud = np.frombuffer(rec.topic(T.LIDAR)[0].message.data, np.float32).reshape(-1, 4)
     assert len(cloud) > 1000  # 100 ms frames of 20 000 points (a frame may be partly dropped under load)
     assert (tmp_path / "map.png").is_file()
+    camera = rec.topic(T.RUN)[0].message["camera"]
+    assert camera["calibration"]["fx_px"] == 368.0  # from the (fake) ZED calibration
+    assert camera["sim_profile"]["hfov_deg"] == pytest.approx(camera["calibration"]["hfov_deg"])
 
 
 def test_discrete_forward_is_closed_loop_on_real_odometry(domain_id):

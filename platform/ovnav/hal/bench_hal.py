@@ -114,10 +114,12 @@ def run(args: argparse.Namespace) -> int:
         "lidar": {"packets": stats.packets, "frames": stats.frames, "bad_packets": stats.bad_packets,
                   "lost_packets": stats.lost_packets},
     }
-    text = (f"sensor-to-command latency: median {report['latency_ms']['median']} ms, p90 {report['latency_ms']['p90']} ms "
-            f"({report['latency_over_lidar_period']} of the 100 ms lidar period) over {len(rows)} iterations\n"
-            + "\n".join(f"  {n:<12} {report['stage_median_ms'][n]:8.3f} ms median, {100 * report['share_of_latency'][n]:5.1f} %"
-                        for n in names))
+    latency = report["latency_ms"]
+    lines = [f"sensor-to-command latency: median {latency['median']} ms, p90 {latency['p90']} ms "
+             f"({report['latency_over_lidar_period']} of the 100 ms lidar period) over {len(rows)} iterations"]
+    lines += [f"  {n:<12} {report['stage_median_ms'][n]:8.3f} ms median, {100 * report['share_of_latency'][n]:5.1f} %"
+              for n in names]
+    text = "\n".join(lines)
     emit(report, args.json, text)
     return 0
 

@@ -79,7 +79,8 @@ def status_line(goal_index: int, n_goals: int, goal: str, step: int, action: Act
 
 def run_navigation(robot: Robot, policy, goals: list[str], masker: Masker, executor: Executor,
                    embed: Callable[[str], np.ndarray], max_steps: int = 500, recorder=None, judge: Judge | None = None,
-                   live: bool = True, lidar_map=None, on_step: Callable[[int, dict, Any], None] | None = None) -> RunResult:
+                   live: bool = True, lidar_map=None,
+                   on_step: Callable[[int, dict, Any], None] | None = None) -> RunResult:
     """Drive ``robot`` to each goal in turn; returns what happened.
 
     ``lidar_map`` (a ``LidarMap``) integrates every lidar frame; ``on_step(step, obs, decision)`` sees each decision.

@@ -67,7 +67,7 @@ class ExpertPolicy:
         from ovnav.scenes.vocabulary import resolve
 
         if self._task is None:
-            self._task = scene_goals(self.robot.scene, self.robot.camera.name)
+            self._task = scene_goals(self.robot.scene, self.robot.camera_profile.name)
         category = resolve(goal_text)
         if category is None or category.name not in self._task.goal_sets:
             present = ", ".join(sorted(self._task.goal_sets)) or "none"
@@ -90,7 +90,7 @@ class ExpertPolicy:
             pose=pose, grid=grid, graph=graph, goal_field=field, planning_graph=self._planning_graph,
             planning_field=DistanceField(grid, self._planning_graph.distance_field(cells)), episode=episode,
             viewpoints_xy_m=goal_set.all_viewpoints_xy_m(), instance_xy_m=np.array(centres).reshape(-1, 2),
-            hfov_deg=self.robot.camera.hfov_deg, step=0)
+            hfov_deg=self.robot.camera_profile.hfov_deg, step=0)
         self.teacher.reset(self._state)
 
     def act(self, obs: dict[str, Any]) -> Decision:

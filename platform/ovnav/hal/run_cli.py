@@ -120,6 +120,18 @@ def topdown_picture(args: argparse.Namespace, robot: Robot, result: RunResult, l
     return lidar_map.picture(result.trajectory_odom)
 
 
+def camera_description(robot: Robot) -> dict[str, Any] | None:
+    """The real camera's calibration and the sim profile that matches it; the sim profile in sim."""
+    from dataclasses import asdict
+
+    intrinsics = getattr(getattr(robot, "camera", None), "intrinsics", None)
+    if intrinsics is not None:
+        mount_m = robot.config.zedx.mount_height_m
+        return {"calibration": asdict(intrinsics), "sim_profile": asdict(intrinsics.to_profile(mount_m))}
+    profile = getattr(robot, "camera_profile", None)
+    return None if profile is None else {"sim_profile": asdict(profile)}
+
+
 def navigate(args: argparse.Namespace, robot: Robot, policy, goals: list[str], on_step=None) -> RunResult:
     """Connect, run the loop with recording, always end with a zero twist; returns the result."""
     from ovnav.hal.lidar_map import LidarMap
@@ -145,7 +157,8 @@ def navigate(args: argparse.Namespace, robot: Robot, policy, goals: list[str], o
             executor = robot.execute_recorded if args.backend == "replay" else (lambda a: execute_action(robot, a))
             if recorder is not None:
                 recorder.write(T.RUN, {"backend": args.backend, "scene": args.scene, "policy": policy.name,
-                                        "goals": goals, "segmenter": segmenter}, int(robot.now_s() * 1e9))
+                                        "goals": goals, "segmenter": segmenter, "camera": camera_description(robot)},
+                               int(robot.now_s() * 1e9))
             result = run_navigation(robot, policy, goals, masker, executor, embed, args.max_steps, recorder, judge,
                                     live=not args.quiet, lidar_map=lidar_map, on_step=on_step)
             if recorder is not None:

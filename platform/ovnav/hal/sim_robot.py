@@ -38,7 +38,7 @@ class SimRobot(Robot):
                  start_xy_yaw: tuple[float, float, float] | None = None, max_speed_mps: float | None = None,
                  safety: SafetyConfig = SafetyConfig(), depth: bool = False, lidar: bool = True):
         self.scene = str(scene)
-        self.camera = profile(camera) if isinstance(camera, str) else camera
+        self.camera_profile = profile(camera) if isinstance(camera, str) else camera
         self.seed = seed
         self.start_xy_yaw = start_xy_yaw
         self.guard = SafetyGuard(safety, max_speed_mps)
@@ -50,8 +50,8 @@ class SimRobot(Robot):
     @property
     def observation_features(self) -> dict[str, Feature]:
         out = dict(ODOMETRY_FEATURES)
-        out.update(camera_features(self.camera.height_px, self.camera.width_px, self.depth))
-        out["category_id"] = Feature("int32", (self.camera.height_px, self.camera.width_px),
+        out.update(camera_features(self.camera_profile.height_px, self.camera_profile.width_px, self.depth))
+        out["category_id"] = Feature("int32", (self.camera_profile.height_px, self.camera_profile.width_px),
                                      "ground-truth vocabulary category per pixel (sim only)")
         out["gt.pose"] = Feature("float64", (3,), "true x_m, y_m, yaw_rad (sim only)")
         if self.lidar:
@@ -67,9 +67,9 @@ class SimRobot(Robot):
         from ovnav.sim.renderer import CameraRenderer
         from ovnav.sim.world import World
 
-        self.world = World(resolve_scene(self.scene), camera=self.camera, seed=self.seed)
-        self.renderer = CameraRenderer(self.world.model, self.world.camera_name, self.camera.width_px,
-                                       self.camera.height_px, self.world.labels, depth=self.depth,
+        self.world = World(resolve_scene(self.scene), camera=self.camera_profile, seed=self.seed)
+        self.renderer = CameraRenderer(self.world.model, self.world.camera_name, self.camera_profile.width_px,
+                                       self.camera_profile.height_px, self.world.labels, depth=self.depth,
                                        segmentation=True)
         start = self.start_xy_yaw if self.start_xy_yaw is not None else self.default_start()
         self.world.reset(*start)
@@ -160,7 +160,7 @@ def sim_judge(robot: SimRobot):
     from ovnav.scenes.vocabulary import resolve
 
     def judge(goal_text: str, stopped: bool) -> dict[str, Any]:
-        task = scene_goals(robot.scene, robot.camera.name)
+        task = scene_goals(robot.scene, robot.camera_profile.name)
         category = resolve(goal_text)
         if category is None or category.name not in task.goal_sets:
             return {"success": False, "distance_m": None, "category": None}

@@ -1,8 +1,8 @@
 """Write a run to MCAP with Foxglove protobuf schemas and JSON channels (see ``topics``).
 
-Messages go into zstd chunks; a chunk is closed and flushed to disk when a message
-``flush_period_s`` of log time after the last flush arrives (messages of one time stay together), so a killed process leaves a file readable up to its last chunk
-(``ovnav.recording.reader``). ``close()`` writes the summary and footer; the file is written
+Messages go into zstd chunks; a chunk is closed and flushed to disk when a message arrives
+``flush_period_s`` of log time after the last flush (messages of one time stay together), so a
+killed process leaves a file readable up to its last chunk (``ovnav.recording.reader``). ``close()`` writes the summary and footer; the file is written
 under its final name from the start (a partial recording is the point), never silently replaced.
 """
 

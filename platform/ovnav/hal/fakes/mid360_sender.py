@@ -130,7 +130,8 @@ class Mid360Sender:
         with np.errstate(divide="ignore"):
             t_wall_x = self.room_half_m / np.abs(d[:, 0])
             t_wall_y = self.room_half_m / np.abs(d[:, 1])
-            t_z = np.where(d[:, 2] > 0, (self.ceiling_m - self.lidar_height_m) / d[:, 2], self.lidar_height_m / -d[:, 2])
+            up_m, down_m = self.ceiling_m - self.lidar_height_m, self.lidar_height_m
+            t_z = np.where(d[:, 2] > 0, up_m / d[:, 2], down_m / -d[:, 2])
         t = np.minimum(np.minimum(t_wall_x, t_wall_y), t_z)
         return d * (t[:, None] + self._rng.normal(0, 0.01, n)[:, None])
 
