@@ -2,8 +2,9 @@
 
 Poses come from ``robots/create3/create3.xml`` (documented in its README). The bumper is contact based:
 a sideways contact of the chassis with the scene presses the zone whose bearing contains the contact
-point (the hull has 8 mm of contact margin, the bumper's travel, so it presses just before the hull
-touches). Cliff and IR sensors cast rays from their sites along the site's z axis; each IR
+point. The hull reports inactive contacts (no force) up to ``robot.BUMPER_TRAVEL_M`` = 12 mm away, so
+the bumper presses just before the hull touches and the bump reflex stops the robot short of the
+obstacle. Cliff and IR sensors cast rays from their sites along the site's z axis; each IR
 sensor casts a small cone covering its 10 deg field of view. The IMU and encoders read MuJoCo sensors.
 """
 
