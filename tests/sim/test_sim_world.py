@@ -83,6 +83,12 @@ def test_custom_camera_height_and_pitch():
     assert world.data.cam_xpos[cam][2] == pytest.approx(0.5, abs=2e-3)
 
 
+@pytest.mark.parametrize("height_m", [0.05, 0.46, 3.0])
+def test_impossible_camera_heights_are_user_errors(height_m):
+    with pytest.raises(UserError, match="mount height"):
+        World(camera=CameraProfile("bad", 64, 48, 60.0, mount_height_m=height_m))
+
+
 def test_missing_scene_file_is_a_user_error(tmp_path):
     with pytest.raises(UserError, match="nowhere.xml does not exist"):
         World(tmp_path / "nowhere.xml")

@@ -39,6 +39,12 @@ def fit_camera(spec: mujoco.MjSpec, camera: CameraProfile) -> None:
             f"camera profile {camera.name!r}: mount height {height_m} m is outside 0.1-2.5 m; "
             "give the optical centre's height above the floor in metres"
         )
+    lidar_lo, lidar_hi = robot.LIDAR_HEIGHT_M - 0.06, robot.LIDAR_HEIGHT_M + 0.06
+    if lidar_lo < height_m < lidar_hi:
+        raise UserError(
+            f"camera profile {camera.name!r}: mount height {height_m} m puts the camera inside the lidar "
+            f"housing on the mast ({lidar_lo:.2f}-{lidar_hi:.2f} m); choose a height outside that band"
+        )
     cam = spec.camera(robot.CAMERA)
     cam.pos = [robot.CAMERA_X_M, 0.0, height_m]
     cam.fovy = camera.vfov_deg
