@@ -30,7 +30,7 @@ import numpy as np
 
 from ovnav.nav import metrics
 from ovnav.nav.episodes import Episode, load
-from ovnav.nav.generate import compile_scene, scene_grid
+from ovnav.nav.generate import compile_scene, roomy_navigable, scene_grid
 from ovnav.nav.geodesic import DistanceField, GridGraph, cells_of_points, clearance_cost
 from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
 from ovnav.nav.teachers import PrivilegedState, Teacher, build_teacher
@@ -84,7 +84,8 @@ class _Scene:
     grid: object
     graph: object
     planning_graph: object
-    """The grid graph with clearance costs that teachers plan on."""
+    """The graph teachers plan on: roomy navigable cells (``generate.roomy_navigable``) with
+    clearance costs."""
     instance_xy_m: dict[str, np.ndarray]
 
 
@@ -143,7 +144,7 @@ class ObjectNavEnv(gym.Env):
         model, data = compile_scene(name)
         labels = label_model(model, name)
         centres = {inst.name: data.geom_xpos[list(inst.geom_ids), :2].mean(axis=0) for inst in labels.instances}
-        planning = GridGraph(grid.navigable, grid.resolution_m,
+        planning = GridGraph(roomy_navigable(grid), grid.resolution_m,
                              clearance_cost(grid.free, grid.resolution_m, grid.robot_radius_m))
         self._scene = _Scene(name, world, renderer, grid, graph, planning, centres)
         return self._scene
@@ -186,7 +187,7 @@ class ObjectNavEnv(gym.Env):
         self._category_id = category_id(episode.goal_category)
         scene.world.reset(episode.start_xy_m[0], episode.start_xy_m[1], episode.start_yaw_rad)
         self._steps, self._collisions, self._path_m = 0, 0, 0.0
-        self._done, self._success = False, False
+        self._done, self._success, self._last_collided = False, False, False
         x, y, _ = scene.world.pose()
         self.trajectory_xy_m = [(x, y)]
         obs, area = self._observe(None)
@@ -211,6 +212,7 @@ class ObjectNavEnv(gym.Env):
         x, y, _ = world.pose()
         self._steps += 1
         self._collisions += int(collided)
+        self._last_collided = collided
         self._path_m += math.hypot(x - x0, y - y0)
         self.trajectory_xy_m.append((x, y))
         stopped = action == Action.STOP
@@ -281,6 +283,7 @@ class ObjectNavEnv(gym.Env):
             instance_xy_m=self._instance_xy,
             hfov_deg=self.camera.hfov_deg,
             step=self._steps,
+            last_collided=self._last_collided,
         )
 
     def _close_scene(self) -> None:

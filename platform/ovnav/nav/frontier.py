@@ -21,9 +21,11 @@ from scipy import ndimage
 from ovnav.nav.geodesic import DistanceField
 from ovnav.nav.teachers import (
     ARRIVED_M,
+    CollisionMemory,
     PrivilegedState,
     face_or_stop,
     greedy_step,
+    move_to_goal,
     nearest_viewpoint_m,
 )
 from ovnav.sim.actions import Action
@@ -76,10 +78,12 @@ class FrontierExplorer:
         self.target_cell: tuple[int, int] | None = None
         self.target_field: DistanceField | None = None
         self.mode = "explore"
+        self.memory = CollisionMemory()
 
     def reset(self, state: PrivilegedState) -> None:
         self.explored = np.zeros(state.grid.free.shape, bool)
         self.target_cell, self.target_field, self.mode = None, None, "explore"
+        self.memory.reset()
 
     def _observe(self, state: PrivilegedState) -> None:
         grid, c = state.grid, self.config
@@ -116,6 +120,7 @@ class FrontierExplorer:
     def act(self, state: PrivilegedState) -> Action:
         if self.explored is None:
             self.reset(state)
+        self.memory.update(state)
         self._observe(state)
         x, y, _ = state.pose
         if nearest_viewpoint_m(state) <= ARRIVED_M:
@@ -127,8 +132,7 @@ class FrontierExplorer:
             if action is not None:
                 return action
             self.mode = "goal"  # nothing left to explore: the goal's path
-        action = greedy_step(state.planning_field, state.grid, state.pose)
-        return face_or_stop(state) if action == Action.STOP else action
+        return move_to_goal(state, self.memory)
 
     def _explore_step(self, state: PrivilegedState) -> Action | None:
         frontier = self.frontiers(state)
@@ -140,8 +144,9 @@ class FrontierExplorer:
                 self._choose_target(state, frontier)
                 if self.target_cell is None:
                     return None
-            action = greedy_step(self.target_field, state.grid, state.pose)
-            if action != Action.STOP:
+            masks = (state.planning_graph.navigable, state.grid.navigable)
+            action = greedy_step(self.target_field, state.grid, state.pose, masks, self.memory)
+            if action is not None:
                 return action
             frontier[self.target_cell] = False  # reached: take the next frontier
             stale = True

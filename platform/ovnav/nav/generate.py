@@ -8,6 +8,10 @@ split decides the categories and the goal text:
 - ``val_seen_synonyms``: seen categories that have synonyms, goal text = one synonym;
 - ``val_unseen``: the held-out (unseen) categories, goal text = the name.
 
+Starts and viewpoints lie on the largest component of the *roomy* navigable cells (navigable with all
+8 neighbours navigable): a passage only one cell wide is on the grid but not drivable with 30 deg
+turns and 0.25 m steps, so goals behind one are left out.
+
 Each episode draws a scene, then a category present there, then a start cell on the component whose
 geodesic distance to the nearest viewpoint lies in ``[min_distance_m, max_distance_m]``, and a yaw;
 everything comes from one ``numpy`` generator seeded with ``seed``, so a seed gives the same file.
@@ -82,6 +86,19 @@ def scene_grid(scene: str) -> tuple[OccupancyGrid, GridGraph]:
     return grid, GridGraph(grid.navigable, grid.resolution_m)
 
 
+def roomy_navigable(grid: OccupancyGrid) -> np.ndarray:
+    """(H, W) bool: navigable cells whose 8 neighbours are navigable too."""
+    return ndimage.binary_erosion(grid.navigable, structure=np.ones((3, 3), bool), border_value=0)
+
+
+def largest_component(mask: np.ndarray) -> np.ndarray:
+    """(H, W) bool: the largest 8-connected component of ``mask``."""
+    labels, count = ndimage.label(mask, structure=np.ones((3, 3), bool))
+    if count == 0:
+        return np.zeros_like(mask)
+    return labels == 1 + int(np.argmax(np.bincount(labels.ravel())[1:]))
+
+
 def viewpoint_config(camera: str, config: ViewpointConfig | None = None) -> ViewpointConfig:
     if config is not None:
         return config
@@ -93,7 +110,7 @@ def scene_task(scene: str, camera: str = "ovon", config: ViewpointConfig | None 
     """Grid, reachable component and per-category goal sets of ``scene``."""
     model, data = compile_scene(scene)
     grid, graph = scene_grid(scene)
-    reachable = grid.largest_component()
+    reachable = largest_component(roomy_navigable(grid))
     labels = label_model(model, str(scene))
     vp_config = viewpoint_config(camera, config)
     clearance_m = ndimage.distance_transform_edt(grid.free) * grid.resolution_m

@@ -22,7 +22,8 @@ import numpy as np
 
 from ovnav.errors import UserError
 from ovnav.nav.episodes import Episode
-from ovnav.nav.geodesic import DistanceField, GridGraph, line_of_sight
+from ovnav.nav.geodesic import DistanceField, GridGraph
+from ovnav.nav.metrics import SUCCESS_RADIUS_M
 from ovnav.sim.actions import FORWARD_STEP_M, TURN_STEP_DEG, Action
 
 ARRIVED_M = 0.1
@@ -44,7 +45,8 @@ class PrivilegedState:
     goal_field: DistanceField
     """Geodesic metres to the nearest viewpoint (what the reward and metrics use)."""
     planning_graph: GridGraph
-    """The graph with clearance costs (``geodesic.clearance_cost``): keeps planned paths off walls."""
+    """Roomy navigable cells with clearance costs (``geodesic.clearance_cost``): planned paths keep
+    off walls and out of passages too narrow for 30 deg headings."""
     planning_field: DistanceField
     """The goal field on ``planning_graph``."""
     episode: Episode
@@ -54,6 +56,8 @@ class PrivilegedState:
     """(K, 2) centres of the goal instances (what to face at the end)."""
     hfov_deg: float
     step: int
+    last_collided: bool = False
+    """The step that led here was a blocked forward move."""
 
 
 class Teacher(Protocol):
@@ -69,10 +73,16 @@ def wrap_rad(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
-def forward_is_clear(grid: Any, x_m: float, y_m: float, yaw_rad: float, distance_m: float = FORWARD_STEP_M) -> bool:
-    """True when the straight move of ``distance_m`` stays on navigable cells."""
-    end = (x_m + distance_m * math.cos(yaw_rad), y_m + distance_m * math.sin(yaw_rad))
-    return line_of_sight(grid.navigable, grid.world_to_cell(x_m, y_m), grid.world_to_cell(*end))
+def forward_is_clear(mask: np.ndarray, grid: Any, x_m: float, y_m: float, yaw_rad: float,
+                     distance_m: float = FORWARD_STEP_M, skip_m: float = 0.1) -> bool:
+    """True when the straight move of ``distance_m`` stays on ``mask`` cells (H, W bool) past its first
+    ``skip_m`` (a robot that starts next to an obstacle may still drive away from it)."""
+    h, w = mask.shape
+    for t in np.arange(skip_m, distance_m + 1e-9, grid.resolution_m / 2):
+        row, col = grid.world_to_cell(x_m + t * math.cos(yaw_rad), y_m + t * math.sin(yaw_rad))
+        if not (0 <= row < h and 0 <= col < w and mask[row, col]):
+            return False
+    return True
 
 
 def turn_towards(yaw_rad: float, target_yaw_rad: float) -> Action:
@@ -80,31 +90,74 @@ def turn_towards(yaw_rad: float, target_yaw_rad: float) -> Action:
     return Action.TURN_LEFT if wrap_rad(target_yaw_rad - yaw_rad) > 0 else Action.TURN_RIGHT
 
 
-def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float]) -> Action:
+class CollisionMemory:
+    """Forward moves that were blocked in this episode, so a teacher does not repeat them."""
+
+    def __init__(self, radius_m: float = 0.1, tolerance_deg: float = TURN_STEP_DEG / 2):
+        self.radius_m, self.tolerance_rad = radius_m, math.radians(tolerance_deg)
+        self.blocked: list[tuple[float, float, float]] = []
+
+    def reset(self) -> None:
+        self.blocked.clear()
+
+    def update(self, state: "PrivilegedState") -> None:
+        if state.last_collided:
+            self.blocked.append(state.pose)
+
+    def is_blocked(self, x_m: float, y_m: float, heading_rad: float) -> bool:
+        return any(math.hypot(x_m - bx, y_m - by) <= self.radius_m
+                   and abs(wrap_rad(heading_rad - byaw)) < self.tolerance_rad for bx, by, byaw in self.blocked)
+
+
+def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float],
+                masks: tuple[np.ndarray, ...] = (), memory: CollisionMemory | None = None) -> Action | None:
     """One move down ``field``: forward when the current heading is (nearly) best, else a turn.
 
-    Returns ``STOP`` only when no heading lowers the field (the caller decides what that means).
+    Headings whose move would leave the first of ``masks`` (default: the grid's navigable cells) are
+    skipped, then with the next mask if none is left; so are moves ``memory`` saw blocked here.
+    Returns None when no heading lowers the field (at its minimum, or stuck).
     """
     x, y, yaw = pose
     here = field.at(x, y)
     n = int(round(360 / TURN_STEP_DEG))
-    best_value, best_k, current_value = math.inf, None, math.inf
-    for k in range(n):
-        k_signed = k if k <= n // 2 else k - n
-        heading = yaw + math.radians(k_signed * TURN_STEP_DEG)
-        if not forward_is_clear(grid, x, y, heading):
+    for mask in masks or (grid.navigable,):
+        best_value, best_k, current_value = math.inf, None, math.inf
+        for k in range(n):
+            k_signed = k if k <= n // 2 else k - n
+            heading = yaw + math.radians(k_signed * TURN_STEP_DEG)
+            if not forward_is_clear(mask, grid, x, y, heading):
+                continue
+            if memory is not None and memory.is_blocked(x, y, heading):
+                continue
+            value = field.at(x + FORWARD_STEP_M * math.cos(heading), y + FORWARD_STEP_M * math.sin(heading))
+            value += 1e-4 * abs(k_signed)  # ties go to the heading needing fewer turns
+            if k == 0:
+                current_value = value
+            if value < best_value:
+                best_value, best_k = value, k_signed
+        if best_k is None or not best_value < here:
             continue
-        value = field.at(x + FORWARD_STEP_M * math.cos(heading), y + FORWARD_STEP_M * math.sin(heading))
-        value += 1e-4 * abs(k_signed)  # ties go to the heading needing fewer turns
-        if k == 0:
-            current_value = value
-        if value < best_value:
-            best_value, best_k = value, k_signed
-    if best_k is None or not best_value < here:
-        return Action.STOP
-    if current_value < here and current_value <= best_value + HEADING_KEEP_M:
-        return Action.MOVE_FORWARD
-    return Action.TURN_LEFT if best_k > 0 else Action.TURN_RIGHT
+        if current_value < here and current_value <= best_value + HEADING_KEEP_M:
+            return Action.MOVE_FORWARD
+        return Action.TURN_LEFT if best_k > 0 else Action.TURN_RIGHT
+    return None
+
+
+def move_to_goal(state: "PrivilegedState", memory: CollisionMemory | None) -> Action:
+    """Down the planning field to the goal; at the goal (or with no way on) face the object, STOP.
+
+    Moves keep to the planning graph's roomy cells when they can, else to any navigable cell. With no
+    improving move short of the goal it turns in place (a blocked robot looks for another way).
+    """
+    if nearest_viewpoint_m(state) <= ARRIVED_M:
+        return face_or_stop(state)
+    masks = (state.planning_graph.navigable, state.grid.navigable)
+    action = greedy_step(state.planning_field, state.grid, state.pose, masks, memory)
+    if action is not None:
+        return action
+    if nearest_viewpoint_m(state) <= SUCCESS_RADIUS_M - 0.05:
+        return face_or_stop(state)
+    return Action.TURN_LEFT
 
 
 def face_or_stop(state: PrivilegedState) -> Action:
@@ -133,15 +186,14 @@ class ShortestPathTeacher:
 
     def __init__(self, seed: int = 0):
         self.seed = seed
+        self.memory = CollisionMemory()
 
     def reset(self, state: PrivilegedState) -> None:
-        pass
+        self.memory.reset()
 
     def act(self, state: PrivilegedState) -> Action:
-        if nearest_viewpoint_m(state) <= ARRIVED_M:
-            return face_or_stop(state)
-        action = greedy_step(state.planning_field, state.grid, state.pose)
-        return face_or_stop(state) if action == Action.STOP else action
+        self.memory.update(state)
+        return move_to_goal(state, self.memory)
 
 
 class RandomTeacher:

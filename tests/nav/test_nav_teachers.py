@@ -1,0 +1,63 @@
+"""Teachers: the frontier explorer's field of view and occlusion, and the expert reaching a goal in
+the other room of the two-room scene."""
+
+import math
+
+import numpy as np
+
+from ovnav.nav.env import EnvConfig, ObjectNavEnv
+from ovnav.nav.frontier import visible_cells
+from ovnav.nav.teachers import greedy_step, wrap_rad
+from ovnav.sim.actions import Action
+
+
+def test_visible_cells_respect_fov_range_and_walls():
+    free = np.ones((41, 41), bool)
+    free[:, 30] = False  # a wall at column 30
+    rows, cols = visible_cells(free, 0.1, (20, 20), 0.0, hfov_deg=40.0, range_m=1.5)
+    seen = np.zeros_like(free)
+    seen[rows, cols] = True
+    assert seen[20, 20] and seen[20, 29] and seen[20, 30]  # up to and including the wall
+    assert not seen[20, 31:].any()  # nothing behind it
+    assert not seen[20, :20].any()  # nothing behind the camera
+    assert not seen[30, 22]  # 78 deg off the axis: outside the 40 deg FOV
+    assert seen[23, 28] and not seen[27, 25]  # 20.6 deg is in, 54 deg is out
+    far = np.hypot(rows - 20, cols - 20) * 0.1
+    assert far.max() <= 1.5 + 0.05
+
+
+def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings):
+    path, episodes = two_rooms_episodes
+    far = max(episodes, key=lambda e: e.geodesic_distance_m)
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80), teacher="expert"),
+                       episodes=[far], goal_embeddings=embeddings)
+    try:
+        obs, info = env.reset(seed=0)
+        actions = []
+        while True:
+            actions.append(info["teacher_action"])
+            obs, _, terminated, truncated, info = env.step(actions[-1])
+            if terminated or truncated:
+                break
+        assert info["success"] and info["collisions"] == 0
+        assert actions[-1] == Action.STOP and info["spl"] > 0.5
+    finally:
+        env.close()
+
+
+def test_greedy_step_turns_the_short_way(two_rooms_episodes, embeddings):
+    path, episodes = two_rooms_episodes
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
+                       goal_embeddings=embeddings)
+    try:
+        env.reset(seed=0)
+        state = env.privileged_state()
+        x, y, _ = state.pose
+        waypoints = state.planning_field.path_from(x, y)
+        ahead = waypoints[min(8, len(waypoints) - 1)]
+        heading = math.atan2(ahead[1] - y, ahead[0] - x)
+        assert greedy_step(state.planning_field, state.grid, (x, y, heading)) == Action.MOVE_FORWARD
+        assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading + 1.2))) == Action.TURN_RIGHT
+        assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading - 1.2))) == Action.TURN_LEFT
+    finally:
+        env.close()
