@@ -74,13 +74,13 @@ def test_camera_follows_the_profile(name):
 
 
 def test_custom_camera_height_and_pitch():
-    profile = CameraProfile("low", 320, 240, 90.0, mount_height_m=0.5, pitch_deg=-10.0)
+    profile = CameraProfile("low", 320, 240, 90.0, mount_height_m=0.6, pitch_deg=-10.0)
     world = World(camera=profile)
     assert world.tilt_deg == pytest.approx(-10.0)
     cam = world.model.camera(world.camera_name).id
     view = -world.data.cam_xmat[cam].reshape(3, 3)[:, 2]
     assert math.degrees(math.asin(view[2])) == pytest.approx(-10.0, abs=0.1)
-    assert world.data.cam_xpos[cam][2] == pytest.approx(0.5, abs=2e-3)
+    assert world.data.cam_xpos[cam][2] == pytest.approx(0.6, abs=2e-3)
 
 
 @pytest.mark.parametrize("height_m", [0.05, 0.46, 3.0])
