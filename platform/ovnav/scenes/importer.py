@@ -84,16 +84,34 @@ def _slabs_along(mesh: trimesh.Trimesh, count: int, axis: int) -> list[trimesh.T
             crossing = da * db < 0
             t = (da[crossing] / (da[crossing] - db[crossing]))[:, None]
             points.append(a[crossing] + t * (b[crossing] - a[crossing]))
-        cloud = np.concatenate(points)
-        if len(cloud) < 4:
-            continue
-        try:
-            hull = trimesh.convex.convex_hull(cloud)
-        except Exception:  # qhull rejects flat point sets
-            continue
-        if hull.volume > 1e-9:
+        hull = _solid_hull(np.concatenate(points))
+        if hull is not None:
             hulls.append(hull)
-    return hulls or [mesh.convex_hull]
+    return hulls or [_solid_hull(mesh.vertices)]
+
+
+MIN_THICKNESS_M = 0.005
+"""Flat parts (a poster, a sheet) get collision hulls at least this thick."""
+
+
+def _solid_hull(cloud: np.ndarray) -> trimesh.Trimesh | None:
+    """The convex hull of ``cloud`` (N, 3), thickened to ``MIN_THICKNESS_M`` where it is flat; None when
+    the cloud is a single point."""
+    if len(cloud) == 0 or np.ptp(cloud, axis=0).max() < 1e-6:
+        return None
+    centred = cloud - cloud.mean(axis=0)
+    _, singular, axes = np.linalg.svd(centred, full_matrices=False)
+    thin = axes[-1] * MIN_THICKNESS_M / 2
+    if np.ptp(centred @ axes[-1]) < MIN_THICKNESS_M:
+        cloud = np.concatenate([cloud + thin, cloud - thin])
+        if singular[1] < 1e-9:  # a line: thicken sideways too
+            side = axes[1] * MIN_THICKNESS_M / 2
+            cloud = np.concatenate([cloud + side, cloud - side])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        try:
+            return trimesh.convex.convex_hull(cloud)
+        except Exception:  # qhull rejects degenerate point sets
+            return None
 
 
 def collision_hulls(mesh: trimesh.Trimesh, count: int) -> list[trimesh.Trimesh]:
@@ -138,7 +156,9 @@ def import_mesh(path: str | Path, category: Category, out_dir: str | Path, scale
     root = ET.Element("mujoco", {"model": stem})
     asset = sub(root, "asset")
     for relative in files:
-        sub(asset, "mesh", name=Path(relative).stem, file=relative)
+        # the visual mesh may be open or flat; its inertia never matters (it does not collide)
+        shell = "shell" if relative.endswith("_visual.stl") else None
+        sub(asset, "mesh", name=Path(relative).stem, file=relative, inertia=shell)
     world = sub(root, "worldbody")
     x, y, yaw = pos_xy_yaw
     body = sub(world, "body", name=object_name(category, instance), pos=fmt(x, y, 0),
