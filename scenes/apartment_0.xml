@@ -75,6 +75,12 @@
     <geom name="wall_8_0" type="box" size="0.05 0.45 1.25" pos="5.95 5.4 1.25" material="wall" />
     <geom name="wall_8_1" type="box" size="0.05 0.5 0.225" pos="5.95 6.35 2.275" material="wall" />
     <geom name="wall_8_2" type="box" size="0.05 0.8 1.25" pos="5.95 7.65 1.25" material="wall" />
+    <geom name="paint_4_north_0" type="box" size="1.4 0.001 1.25" pos="4.5 8.349 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_south_0" type="box" size="1.4 0.001 1.25" pos="4.5 5.051 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_east_0" type="box" size="0.001 0.4 1.25" pos="5.899 5.45 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_east_1" type="box" size="0.001 0.75 1.25" pos="5.899 7.6 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_0" type="box" size="0.001 0.975 1.25" pos="3.101 6.025 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_1" type="box" size="0.001 0.175 1.25" pos="3.101 8.175 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="4.4 4.3 0.025" pos="4.3 4.2 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="3.5595 3.2055 0" euler="0 0 90">
       <geom type="box" size="0.8373 0.4585 0.1323" pos="0 0 0.2123" rgba="0.6577 0.6023 0.5381 1" />

@@ -57,6 +57,11 @@
     <geom name="wall_6_0" type="box" size="0.5 0.05 1.25" pos="5.55 3.55 1.25" material="wall" />
     <geom name="wall_6_1" type="box" size="0.525 0.05 0.225" pos="6.575 3.55 2.275" material="wall" />
     <geom name="wall_6_2" type="box" size="0.475 0.05 1.25" pos="7.575 3.55 1.25" material="wall" />
+    <geom name="paint_1_north_0" type="box" size="0.175 0.001 1.25" pos="0.225 3.249 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_north_1" type="box" size="1.825 0.001 1.25" pos="3.225 3.249 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_south_0" type="box" size="2.5 0.001 1.25" pos="2.55 0.051 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_east_0" type="box" size="0.001 1.6 1.25" pos="5.049 1.65 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_west_0" type="box" size="0.001 1.6 1.25" pos="0.051 1.65 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="4.1 3.8 0.025" pos="4 3.7 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="2.681 6.9013 0">
       <geom type="box" size="0.891 0.4477 0.1281" pos="0 0 0.2081" rgba="0.3215 0.48 0.2736 1" />

@@ -73,6 +73,12 @@
     <geom name="wall_8_0" type="box" size="0.05 0.5 1.25" pos="6.55 4.15 1.25" material="wall" />
     <geom name="wall_8_1" type="box" size="0.05 0.525 0.225" pos="6.55 5.175 2.275" material="wall" />
     <geom name="wall_8_2" type="box" size="0.05 0.675 1.25" pos="6.55 6.375 1.25" material="wall" />
+    <geom name="paint_0_north_0" type="box" size="0.6 0.001 1.25" pos="0.65 3.899 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_north_1" type="box" size="0.8 0.001 1.25" pos="3.1 3.899 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_south_0" type="box" size="1.925 0.001 1.25" pos="1.975 0.051 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_east_0" type="box" size="0.001 0.825 1.25" pos="3.899 0.875 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_east_1" type="box" size="0.001 0.625 1.25" pos="3.899 3.275 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_west_0" type="box" size="0.001 1.925 1.25" pos="0.051 1.975 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="5.325 3.6 0.025" pos="5.225 3.5 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="2.6397 0.5206 0" euler="0 0 180">
       <geom type="box" size="0.9533 0.4696 0.1264" pos="0 0 0.2064" rgba="0.5733 0.1529 0.1525 1" />

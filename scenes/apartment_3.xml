@@ -71,6 +71,13 @@
     <geom name="wall_8_0" type="box" size="0.05 0.55 1.25" pos="2.55 0.5 1.25" material="wall" />
     <geom name="wall_8_1" type="box" size="0.05 0.525 0.225" pos="2.55 1.575 2.275" material="wall" />
     <geom name="wall_8_2" type="box" size="0.05 0.325 1.25" pos="2.55 2.425 1.25" material="wall" />
+    <geom name="paint_4_north_0" type="box" size="0.425 0.001 1.25" pos="3.025 2.649 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_north_1" type="box" size="0.45 0.001 1.25" pos="4.9 2.649 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_south_0" type="box" size="1.375 0.001 1.25" pos="3.975 0.051 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_east_0" type="box" size="0.001 0.175 1.25" pos="5.349 0.225 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_east_1" type="box" size="0.001 0.6 1.25" pos="5.349 2.05 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_0" type="box" size="0.001 0.5 1.25" pos="2.601 0.55 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_1" type="box" size="0.001 0.275 1.25" pos="2.601 2.375 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="5.25 3.575 0.025" pos="5.15 3.475 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="5.8909 5.316 0" euler="0 0 90">
       <geom type="box" size="1.092 0.4399 0.1378" pos="0 0 0.2178" rgba="0.5828 0.1436 0.2248 1" />

@@ -65,6 +65,17 @@
     <geom name="wall_7_0" type="box" size="0.05 0.475 1.25" pos="7.4 0.425 1.25" material="wall" />
     <geom name="wall_7_1" type="box" size="0.05 0.55 0.225" pos="7.4 1.45 2.275" material="wall" />
     <geom name="wall_7_2" type="box" size="0.05 0.7 1.25" pos="7.4 2.7 1.25" material="wall" />
+    <geom name="paint_1_north_0" type="box" size="1.85 0.001 1.25" pos="1.9 6.349 1.25" rgba="0.92 0.8685 0.7208 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_south_0" type="box" size="1 0.001 1.25" pos="1.05 3.101 1.25" rgba="0.92 0.8685 0.7208 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_south_1" type="box" size="0.35 0.001 1.25" pos="3.4 3.101 1.25" rgba="0.92 0.8685 0.7208 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_east_0" type="box" size="0.001 0.925 1.25" pos="3.749 4.025 1.25" rgba="0.92 0.8685 0.7208 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_east_1" type="box" size="0.001 0.225 1.25" pos="3.749 6.125 1.25" rgba="0.92 0.8685 0.7208 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_west_0" type="box" size="0.001 1.625 1.25" pos="0.051 4.725 1.25" rgba="0.92 0.8685 0.7208 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_north_0" type="box" size="1.325 0.001 1.25" pos="8.775 3.299 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_south_0" type="box" size="1.325 0.001 1.25" pos="8.775 0.051 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_east_0" type="box" size="0.001 1.625 1.25" pos="10.099 1.675 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_0" type="box" size="0.001 0.425 1.25" pos="7.451 0.475 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_1" type="box" size="0.001 0.65 1.25" pos="7.451 2.65 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="5.175 3.3 0.025" pos="5.075 3.2 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="7.0745 5.8936 0">
       <geom type="box" size="0.8533 0.4554 0.1389" pos="0 0 0.2189" rgba="0.406 0.2997 0.4992 1" />

@@ -59,6 +59,29 @@
     <geom name="wall_7_0" type="box" size="0.05 1.425 1.25" pos="6.9 4.075 1.25" material="wall" />
     <geom name="wall_7_1" type="box" size="0.05 0.55 0.225" pos="6.9 6.05 2.275" material="wall" />
     <geom name="wall_7_2" type="box" size="0.05 0.4 1.25" pos="6.9 7 1.25" material="wall" />
+    <geom name="paint_0_north_0" type="box" size="2.05 0.001 1.25" pos="2.1 7.299 1.25" rgba="0.8458 0.8148 0.8899 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_south_0" type="box" size="1.4 0.001 1.25" pos="1.45 3.451 1.25" rgba="0.8458 0.8148 0.8899 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_south_1" type="box" size="0.15 0.001 1.25" pos="4 3.451 1.25" rgba="0.8458 0.8148 0.8899 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_east_0" type="box" size="0.001 0.175 1.25" pos="4.149 3.625 1.25" rgba="0.8458 0.8148 0.8899 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_east_1" type="box" size="0.001 1.3 1.25" pos="4.149 6 1.25" rgba="0.8458 0.8148 0.8899 1" contype="0" conaffinity="0" />
+    <geom name="paint_0_west_0" type="box" size="0.001 1.925 1.25" pos="0.051 5.375 1.25" rgba="0.8458 0.8148 0.8899 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_north_0" type="box" size="0.25 0.001 1.25" pos="4.5 2.649 1.25" rgba="0.9085 0.8771 0.7128 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_north_1" type="box" size="1.875 0.001 1.25" pos="7.725 2.649 1.25" rgba="0.9085 0.8771 0.7128 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_south_0" type="box" size="2.675 0.001 1.25" pos="6.925 0.051 1.25" rgba="0.9085 0.8771 0.7128 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_east_0" type="box" size="0.001 1.3 1.25" pos="9.599 1.35 1.25" rgba="0.9085 0.8771 0.7128 1" contype="0" conaffinity="0" />
+    <geom name="paint_1_west_0" type="box" size="0.001 1.3 1.25" pos="4.251 1.35 1.25" rgba="0.9085 0.8771 0.7128 1" contype="0" conaffinity="0" />
+    <geom name="paint_3_north_0" type="box" size="1.325 0.001 1.25" pos="8.275 7.299 1.25" rgba="0.9776 0.815 0.8065 1" contype="0" conaffinity="0" />
+    <geom name="paint_3_south_0" type="box" size="1.325 0.001 1.25" pos="8.275 2.751 1.25" rgba="0.9776 0.815 0.8065 1" contype="0" conaffinity="0" />
+    <geom name="paint_3_east_0" type="box" size="0.001 2.275 1.25" pos="9.599 5.025 1.25" rgba="0.9776 0.815 0.8065 1" contype="0" conaffinity="0" />
+    <geom name="paint_3_west_0" type="box" size="0.001 1.375 1.25" pos="6.951 4.125 1.25" rgba="0.9776 0.815 0.8065 1" contype="0" conaffinity="0" />
+    <geom name="paint_3_west_1" type="box" size="0.001 0.35 1.25" pos="6.951 6.95 1.25" rgba="0.9776 0.815 0.8065 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_north_0" type="box" size="1.3 0.001 1.25" pos="5.55 7.299 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_south_0" type="box" size="0.25 0.001 1.25" pos="4.5 2.751 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_south_1" type="box" size="0.5 0.001 1.25" pos="6.35 2.751 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_east_0" type="box" size="0.001 1.375 1.25" pos="6.849 4.125 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_east_1" type="box" size="0.001 0.35 1.25" pos="6.849 6.95 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_0" type="box" size="0.001 0.525 1.25" pos="4.251 3.275 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
+    <geom name="paint_4_west_1" type="box" size="0.001 1.3 1.25" pos="4.251 6 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="4.925 3.775 0.025" pos="4.825 3.675 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="2.5262 6.871 0">
       <geom type="box" size="1.003 0.428 0.1254" pos="0 0 0.2054" rgba="0.5715 0.2444 0.1673 1" />

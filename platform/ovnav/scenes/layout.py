@@ -185,3 +185,23 @@ def wall_boxes(wall: WallLine) -> list[tuple[np.ndarray, np.ndarray]]:
             centre, half = (along, wall.at, (z0 + z1) / 2), (half_along, t, (z1 - z0) / 2)
         pieces.append((np.array(centre), np.array(half)))
     return pieces
+
+
+def room_sides(plan: FloorPlan, room: Room, min_length_m: float = 0.0) -> list[tuple[str, float, list[tuple[float, float]]]]:
+    """(side, wall face coordinate, solid intervals along it) for the north, south, east and west wall
+    of ``room``: the stretches of wall face between doorways, each longer than ``min_length_m``."""
+    r, inner = room.rect, room.interior
+    sides = []
+    for side, vertical, at, face, lo, hi in (("north", False, r.y1, inner.y1, inner.x0, inner.x1),
+                                             ("south", False, r.y0, inner.y0, inner.x0, inner.x1),
+                                             ("east", True, r.x1, inner.x1, inner.y0, inner.y1),
+                                             ("west", True, r.x0, inner.x0, inner.y0, inner.y1)):
+        gaps = sorted((a, b) for w in plan.walls if w.vertical == vertical and abs(w.at - at) < 1e-6
+                      for a, b in w.openings if b > lo and a < hi)
+        solid, start = [], lo
+        for a, b in gaps:
+            solid.append((start, a))
+            start = b
+        solid.append((start, hi))
+        sides.append((side, face, [(a, b) for a, b in solid if b - a > min_length_m]))
+    return sides

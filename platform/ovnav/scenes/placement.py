@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ovnav.scenes.layout import FloorPlan, Rect, Room
+from ovnav.scenes.layout import FloorPlan, Rect, Room, room_sides
 from ovnav.scenes.objects import FLAT, FLOOR, HUNG, SURFACE, WALL, ObjectModel
 
 PASSAGE_M = 0.5
@@ -92,22 +92,8 @@ class RoomPlacer:
         self.door_zones = self._door_zones(plan)
 
     def _sides(self, plan: FloorPlan) -> list[tuple[str, float, list[tuple[float, float]]]]:
-        """(side, face coordinate, solid intervals along it) for the four walls of the room."""
-        r, inner = self.room.rect, self.inner
-        sides = []
-        for side, vertical, at, face, lo, hi in (("north", False, r.y1, inner.y1, inner.x0, inner.x1),
-                                                 ("south", False, r.y0, inner.y0, inner.x0, inner.x1),
-                                                 ("east", True, r.x1, inner.x1, inner.y0, inner.y1),
-                                                 ("west", True, r.x0, inner.x0, inner.y0, inner.y1)):
-            gaps = sorted((a, b) for w in plan.walls if w.vertical == vertical and abs(w.at - at) < 1e-6
-                          for a, b in w.openings if b > lo and a < hi)
-            solid, start = [], lo
-            for a, b in gaps:
-                solid.append((start, a))
-                start = b
-            solid.append((start, hi))
-            sides.append((side, face, [(a, b) for a, b in solid if b - a > 0.3]))
-        return sides
+        """(side, face coordinate, solid intervals of at least 0.3 m) for the four walls of the room."""
+        return room_sides(plan, self.room, min_length_m=0.3)
 
     def _door_zones(self, plan: FloorPlan) -> list[tuple]:
         """Keep-clear rectangles in front of the room's doorways."""
