@@ -24,7 +24,8 @@ def test_open_and_flat_meshes_import_and_compile(tmp_path):
     model = mujoco.MjModel.from_xml_path(str(out / "room.xml"))
     names = sorted(i.name for i in label_model(model).instances)
     assert names == ["obj:basket:tray", "obj:picture:poster"]
-    hull_geoms = [g for g in range(model.ngeom) if model.geom_contype[g] and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH]
+    hull_geoms = [g for g in range(model.ngeom)
+                  if model.geom_contype[g] and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH]
     assert len(hull_geoms) == a.hulls + b.hulls
     # the poster's hull is thickened to 5 mm and its centre sits at the requested position
     poster_body = model.body("obj:picture:poster").id

@@ -49,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     check = commands.add_parser("check", help="compile, step 1 s and check labels and reachability; exit 0 "
                                 "only when every file is clean", formatter_class=_FORMATTER)
-    check.add_argument("paths", nargs="+", metavar="PATH", help="scene files (.xml) or shipped scene names")
+    check.add_argument("paths", nargs="+", metavar="PATH",
+                       help="scene files (.xml), folders of them, or shipped scene names")
     check.add_argument("--json", action="store_true", help="machine-readable output")
 
     imp = commands.add_parser("import", help="turn a mesh (.glb/.gltf/.obj/.stl/.ply) into a labelled MJCF "
@@ -113,7 +114,10 @@ def _generate(args: argparse.Namespace) -> int:
     if args.rooms is not None and not 3 <= args.rooms <= 6:
         raise UserError(f"--rooms must be between 3 and 6, not {args.rooms}")
     scene = generate(args.seed, args.rooms)
-    path = write_scene(scene, args.out)
+    try:
+        path = write_scene(scene, args.out)
+    except OSError as err:
+        raise UserError(f"cannot write {args.out}: {err.strerror or err}; give --out a writable folder") from None
     result = {"path": str(path), "seed": args.seed, "rooms": list(scene.rooms), "objects": scene.objects,
               "files": [str(args.out / f) for f in scene.files]}
     emit(result, args.json, f"wrote {path}: {len(scene.rooms)} rooms ({', '.join(scene.rooms)}), "
@@ -125,7 +129,7 @@ def _check(args: argparse.Namespace) -> int:
     from ovnav.scenes.checks import check_scene
 
     reports = []
-    for text in args.paths:
+    for text in _expand(args.paths):
         try:
             path = resolve_scene(text)
         except UserError as err:
@@ -148,6 +152,15 @@ def _check(args: argparse.Namespace) -> int:
     return 0 if failed == 0 else 1
 
 
+def _expand(paths: list[str]) -> list[str]:
+    """Folders stand for the .xml files directly inside them."""
+    out = []
+    for text in paths:
+        folder = Path(text)
+        out += [str(p) for p in sorted(folder.glob("*.xml"))] if folder.is_dir() else [text]
+    return out
+
+
 def _import(args: argparse.Namespace) -> int:
     from ovnav.scenes.importer import import_mesh
 
@@ -159,7 +172,10 @@ def _import(args: argparse.Namespace) -> int:
         x, y, yaw = (float(v) for v in args.pos.split(","))
     except ValueError:
         raise UserError(f"--pos must be x_m,y_m,yaw_deg such as 1.5,2,90, not {args.pos!r}") from None
-    result = import_mesh(args.file, category, args.out, args.scale, args.name, args.hulls, (x, y, yaw))
+    try:
+        result = import_mesh(args.file, category, args.out, args.scale, args.name, args.hulls, (x, y, yaw))
+    except OSError as err:
+        raise UserError(f"cannot write {args.out}: {err.strerror or err}; give --out a writable folder") from None
     relative = result.xml_path.name
     text = (f"wrote {result.xml_path} ({result.size_m[0]:.2f} x {result.size_m[1]:.2f} x {result.size_m[2]:.2f} m, "
             f"{result.hulls} collision hulls) as body {result.body_name!r}\n"

@@ -306,7 +306,8 @@ def shoe_rack(rng: np.random.Generator) -> ObjectModel:
     w, d, h = rng.uniform(0.6, 1.0), rng.uniform(0.28, 0.34), rng.uniform(0.5, 0.9)
     wood = shade(pick(rng, WOODS + METALS), rng)
     tiers = 2 if h < 0.7 else 3
-    parts = [slab(-w / 2, -w / 2 + 0.02, -d / 2, d / 2, 0.0, h, wood), slab(w / 2 - 0.02, w / 2, -d / 2, d / 2, 0.0, h, wood)]
+    parts = [slab(-w / 2, -w / 2 + 0.02, -d / 2, d / 2, 0.0, h, wood),
+             slab(w / 2 - 0.02, w / 2, -d / 2, d / 2, 0.0, h, wood)]
     step = h / tiers
     for k in range(tiers):
         z = 0.03 + k * step

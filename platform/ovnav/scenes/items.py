@@ -68,7 +68,8 @@ def box_(rng: np.random.Generator) -> ObjectModel:
     brown = shade(pick(rng, ((0.65, 0.5, 0.32), (0.72, 0.58, 0.4), (0.85, 0.85, 0.82))), rng, 0.04)
     w, d, h = rng.uniform(0.3, 0.6), rng.uniform(0.3, 0.5), rng.uniform(0.25, 0.5)
     parts = [slab(-w / 2, w / 2, -d / 2, d / 2, 0.0, h, brown),
-             slab(-0.03, 0.03, -d / 2 - 0.001, d / 2 + 0.001, h - 0.001, h + 0.001, (0.8, 0.75, 0.6, 1.0), collide=False)]
+             slab(-0.03, 0.03, -d / 2 - 0.001, d / 2 + 0.001, h - 0.001, h + 0.001, (0.8, 0.75, 0.6, 1.0),
+                  collide=False)]
     if rng.random() < 0.35:
         w2, d2 = w * rng.uniform(0.6, 0.9), d * rng.uniform(0.6, 0.9)
         parts.append(slab(-w2 / 2, w2 / 2, -d2 / 2, d2 / 2, h + 0.002, h + 0.002 + rng.uniform(0.2, 0.35),
@@ -203,7 +204,8 @@ def suitcase(rng: np.random.Generator) -> ObjectModel:
     shell = shade(pick(rng, BRIGHTS + METALS), rng)
     parts = [slab(-w / 2, w / 2, -d / 2, d / 2, 0.05, h, shell),
              slab(-0.12, 0.12, d / 2 - 0.04, d / 2 - 0.02, h, h + 0.25, DARK),
-             cylinder(0.03, 0.0, 0.05, DARK, xy=(-w / 2 + 0.05, 0.0)), cylinder(0.03, 0.0, 0.05, DARK, xy=(w / 2 - 0.05, 0.0))]
+             cylinder(0.03, 0.0, 0.05, DARK, xy=(-w / 2 + 0.05, 0.0)),
+             cylinder(0.03, 0.0, 0.05, DARK, xy=(w / 2 - 0.05, 0.0))]
     return _model("suitcase", parts, FLOOR)
 
 
@@ -221,7 +223,8 @@ def fan(rng: np.random.Generator) -> ObjectModel:
     colour = shade(pick(rng, WHITES + METALS), rng)
     parts = [cylinder(0.17, 0.0, 0.04, colour), cylinder(0.02, 0.04, h - 0.1, colour),
              Part("cylinder", (0.08, 0.07), (0.0, 0.02, h), colour, (90.0, 0.0, 0.0)),
-             mesh("fan_blades", 2 * r, 2 * r, 0.03, (0.8, 0.85, 0.9, 1.0), pos=(0.0, -0.06, h), euler_deg=(90.0, 0.0, 0.0))]
+             mesh("fan_blades", 2 * r, 2 * r, 0.03, (0.8, 0.85, 0.9, 1.0), pos=(0.0, -0.06, h),
+                  euler_deg=(90.0, 0.0, 0.0))]
     return _model("fan", parts, FLOOR)
 
 

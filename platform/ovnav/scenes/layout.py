@@ -187,7 +187,8 @@ def wall_boxes(wall: WallLine) -> list[tuple[np.ndarray, np.ndarray]]:
     return pieces
 
 
-def room_sides(plan: FloorPlan, room: Room, min_length_m: float = 0.0) -> list[tuple[str, float, list[tuple[float, float]]]]:
+def room_sides(plan: FloorPlan, room: Room,
+               min_length_m: float = 0.0) -> list[tuple[str, float, list[tuple[float, float]]]]:
     """(side, wall face coordinate, solid intervals along it) for the north, south, east and west wall
     of ``room``: the stretches of wall face between doorways, each longer than ``min_length_m``."""
     r, inner = room.rect, room.interior

@@ -71,7 +71,7 @@ def _builders() -> dict:
         "globe": lambda: _noisy_sphere(seed=0, roughness=0.0),
         "guitar_body": lambda: _star_extrusion(_guitar_outline(), 1.0),
         "fan_blades": _fan_blades,
-        "rounded_box": lambda: trimesh.creation.capsule(height=0.5, radius=0.25, count=[12, 6]).apply_translation([0, 0, 0.5]),
+        "rounded_box": lambda: trimesh.creation.capsule(height=0.5, radius=0.25, count=[12, 6]),
     }
 
 

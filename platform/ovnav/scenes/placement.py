@@ -102,7 +102,8 @@ class RoomPlacer:
         for w in plan.walls:
             for a, b in w.openings:
                 lo, hi = (r.y0, r.y1) if w.vertical else (r.x0, r.x1)
-                on_edge = abs(w.at - (r.x0 if w.vertical else r.y0)) < 1e-6 or abs(w.at - (r.x1 if w.vertical else r.y1)) < 1e-6
+                low_edge, high_edge = (r.x0, r.x1) if w.vertical else (r.y0, r.y1)
+                on_edge = abs(w.at - low_edge) < 1e-6 or abs(w.at - high_edge) < 1e-6
                 if not on_edge or b <= lo or a >= hi:
                     continue
                 along = ((a + b) / 2, (b - a) / 2 + 0.2)
