@@ -45,6 +45,8 @@ def test_check_reports_each_kind_of_bad_input(tmp_path):
     unknown.write_text(SCENE_OK.format(body=CHAIR.replace("obj:chair:0", "obj:spaceship:0")))
     lookalike = tmp_path / "lookalike.xml"
     lookalike.write_text(SCENE_OK.format(body=CHAIR.replace("obj:chair:0", "object_chair_0")))
+    forgot = tmp_path / "forgot_label.xml"
+    forgot.write_text(SCENE_OK.format(body=CHAIR + CHAIR.replace("obj:chair:0", "sofa_2").replace("0 0 0", "1 1 0")))
     boxed_in = tmp_path / "boxed_in.xml"
     boxed_in.write_text(SCENE_OK.format(body=CHAIR.replace('pos="0 0 0"', 'pos="1.7 0 0"')
                                         + '<geom type="box" size=".05 2 1" pos=".2 0 1"/>'))  # no door
@@ -52,7 +54,8 @@ def test_check_reports_each_kind_of_bad_input(tmp_path):
     expected = {good: [], malformed: ["line", "malformed XML"],
                 missing: ["no_such_vase.stl", "missing"],
                 unknown: ["spaceship", "platform scenes list --categories"],
-                lookalike: ["object_chair_0", "obj:<category>:<instance>"], boxed_in: ["obj:chair:0", "reach"],
+                lookalike: ["object_chair_0", "obj:<category>:<instance>"],
+                forgot: ["'sofa_2'", "not labelled", "obj:sofa:<instance>"], boxed_in: ["obj:chair:0", "reach"],
                 tmp_path / "nowhere.xml": ["neither a file nor a shipped scene"]}
     result = platform("scenes", "check", *map(str, expected), "--json")
     assert result.returncode == 1 and "Traceback" not in result.stdout + result.stderr

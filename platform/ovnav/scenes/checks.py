@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from ovnav.errors import UserError
+from ovnav.scenes import vocabulary
 from ovnav.scenes.labels import OBJECT_PREFIX, SceneLabels, label_model
 from ovnav.scenes.occupancy import OccupancyGrid, object_reach_m, occupancy_grid
 
@@ -23,6 +24,7 @@ PENETRATION_M = 0.001
 _WARNINGS = {int(getattr(mujoco.mjtWarning, name)): name for name in dir(mujoco.mjtWarning)
              if name.startswith("mjWARN_")}
 _LABEL_LIKE = re.compile(r"^(obj|object)[:_\-.]", re.IGNORECASE)
+_TRAILING_INDEX = re.compile(r"[\s_\-.:]*\d+$")
 
 
 @dataclass(frozen=True)
@@ -85,16 +87,35 @@ def warnings_after_steps(model: mujoco.MjModel, duration_s: float = STEP_S) -> l
 
 
 def unlabelled_lookalikes(model: mujoco.MjModel) -> list[str]:
-    """Bodies and geoms whose names look like labels but do not follow ``obj:<category>:<instance>``."""
+    """Bodies and geoms whose names look like labels but do not follow ``obj:<category>:<instance>``, and
+    unlabelled ones named after a category (``sofa_2``, ``kitchen counter``), which would stay background."""
     problems = []
     for kind, count in ((mujoco.mjtObj.mjOBJ_BODY, model.nbody), (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom)):
+        what = "body" if kind == mujoco.mjtObj.mjOBJ_BODY else "geom"
         for index in range(count):
             name = mujoco.mj_id2name(model, kind, index) or ""
-            if _LABEL_LIKE.match(name) and not name.startswith(OBJECT_PREFIX):
-                what = "body" if kind == mujoco.mjtObj.mjOBJ_BODY else "geom"
+            if not name or name.startswith(OBJECT_PREFIX):
+                continue
+            if _LABEL_LIKE.match(name):
                 problems.append(f"{what} {name!r} looks like an object label but does not start with "
                                 f"'{OBJECT_PREFIX}'; rename it 'obj:<category>:<instance>' (e.g. 'obj:chair:0')")
+                continue
+            category = vocabulary.resolve(_TRAILING_INDEX.sub("", name))
+            if category is not None and not _inside_label(model, kind, index):
+                problems.append(f"{what} {name!r} is named like a {category.name!r} but is not labelled, so it "
+                                f"counts as background; rename it 'obj:{category.key}:<instance>' (or rename it "
+                                "so it does not name a category if it is scenery)")
     return problems
+
+
+def _inside_label(model: mujoco.MjModel, kind: int, index: int) -> bool:
+    """Whether a body or geom already belongs to a labelled body (a part of an object)."""
+    body = int(model.geom_bodyid[index]) if kind == mujoco.mjtObj.mjOBJ_GEOM else int(model.body_parentid[index])
+    while body > 0:
+        if (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or "").startswith(OBJECT_PREFIX):
+            return True
+        body = int(model.body_parentid[body])
+    return False
 
 
 def unreachable_objects(model: mujoco.MjModel, labels: SceneLabels, grid: OccupancyGrid,
