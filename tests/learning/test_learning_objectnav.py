@@ -1,0 +1,74 @@
+"""The trainer on the real stack: ObjectNavEnv (studio scene, expert labels) + the cpu-small OVSegDT.
+
+DAgger must lower the imitation loss -log pi(a_teacher) on the states the student visited (labelled
+by the expert), and the run must leave a loadable policy checkpoint. That the train SR of a scene
+rises takes more steps than a test may spend here: see the toy-corridor test and the training run.
+"""
+
+import numpy as np
+import pytest
+import torch
+
+from ovnav.learning import distributed as D
+from ovnav.learning.config import TrainConfig
+from ovnav.learning.envs import InProcessEnvs, env_config_for
+from ovnav.learning.losses import dagger_loss
+from ovnav.learning.ovsegdt_agent import OVSegDTAgent, resize_mask
+from ovnav.learning.trainer import Trainer
+
+SOLO = D.DistContext(rank=0, world_size=1, local_rank=0, device=torch.device("cpu"))
+
+
+@pytest.fixture(scope="module")
+def episodes_file(tmp_path_factory):
+    from ovnav.nav.episodes import save
+    from ovnav.nav.generate import GenerateConfig, generate
+
+    path = tmp_path_factory.mktemp("eps") / "train.json.gz"
+    save(path, generate(["studio"], GenerateConfig(split="train", n=6, seed=0)), "train")
+    return path
+
+
+def test_resize_mask_keeps_small_objects():
+    mask = np.zeros((1, 640, 360), np.uint8)
+    mask[0, 300, 100] = 1
+    small = resize_mask(mask, 224)
+    assert small.dtype == torch.uint8 and small.shape == (1, 224, 224) and int(small.sum()) >= 1
+
+
+def test_dagger_on_objectnav_lowers_imitation_loss(tmp_path, episodes_file):
+    torch.manual_seed(0)
+    agent = OVSegDTAgent("cpu-small")
+    env_config = env_config_for(episodes_file, "ovon", (64, 112), "expert", agent.policy_config.text_encoder)
+    envs = InProcessEnvs(env_config, num_envs=1, seed=0)
+    config = TrainConfig(algo="dagger", num_envs=1, rollout_steps=8, total_steps=8 * 2, ppo_epochs=6,
+                         num_minibatches=1, lr=1e-3, lr_schedule="constant", entropy_coef=0.0, checkpoint_every=2)
+    trainer = Trainer(config, agent, envs, tmp_path, SOLO, progress=False,
+                      policy_metadata={"data": str(episodes_file)})
+    try:
+        # the first rollout's states and labels, kept to measure the imitation loss before and after
+        trainer._finished = []
+        trainer._collect()
+        s = trainer.storage
+        batch = s.minibatches(1, torch.zeros(8, 1), torch.zeros(8, 1), 100, 500, False, torch.Generator())[0]
+        labels = batch.teacher_actions[batch.valid]
+        assert (labels >= 0).all()
+
+        def imitation_loss() -> float:
+            with torch.no_grad():
+                logits, _, _ = agent.forward_chunks(batch.inputs, batch.position_ids, batch.valid)
+            return float(dagger_loss(logits[batch.valid], labels).mean())
+
+        before = imitation_loss()
+        trainer._after_update(trainer._learn(), 1.0)  # 6 epochs on these states and labels
+        after = imitation_loss()
+        trainer.train()  # the remaining update, the final checkpoint and the policy export
+    finally:
+        envs.close()
+    assert after < 0.85 * before, (before, after)
+    from ovnav.policy.checkpoint import load_checkpoint
+
+    saved = load_checkpoint(tmp_path / "policy")
+    assert saved.metadata["steps"] == 8 * 2 and saved.metadata["algorithm"] == "dagger"
+    for name, value in saved.model.state_dict().items():
+        torch.testing.assert_close(value, agent.network.state_dict()[name])
