@@ -152,8 +152,7 @@ class OVSegDT(nn.Module):
         allowed = valid[:, None, :] & (key <= query) & (key > query - self.cfg.context)  # (N, W, W)
         slots = torch.arange(window, device=x.device)
         allowed = allowed | (slots[:, None] == slots[None, :])  # a query always sees itself
-        hidden = self.transformer(tokens, token_positions, allowed)  # (N, W, C)
-        h = (hidden * slot[:, :, None].to(hidden.dtype)).sum(dim=1)  # (N, C): the current step's output
+        h = self.transformer(tokens, token_positions, allowed, query=slot)[:, 0]  # (N, C): this step's output
         return self.actor(h), self.critic(h)[:, 0], tokens, token_positions, valid
 
     def empty_kv_cache(self, n_envs: int, device: torch.device | str = "cpu",

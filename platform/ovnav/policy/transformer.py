@@ -6,7 +6,8 @@ may start at any offset ("shuffle position ids") and a cached step uses the true
 
 Two entry points share every weight and every formula:
 
-- ``forward(x (B, T, C), positions (B, T), allowed (B, T, T) bool)``: a whole chunk at once.
+- ``forward(x (B, T, C), positions (B, T), allowed (B, T, T) bool)``: a whole chunk at once
+  (optionally only one token's output, which the window cache of ``OVSegDT.step`` uses).
 - ``step(x (N, C), positions (N,), cache)``: one new token per environment against a ring buffer of
   the last ``window`` keys/values. Keys are cached *after* RoPE, so they stay valid as the window
   slides; the ring-buffer slot is ``position % window`` and is written by a one-hot blend, which
@@ -68,11 +69,19 @@ class Attention(nn.Module):
         b, _, t, _ = y.shape
         return self.o_proj(y.transpose(1, 2).reshape(b, t, self.n_heads * self.head_dim))
 
-    def forward(self, x, cos, sin, allowed):
-        """x (B, T, C), cos/sin (B, 1, T, D), allowed (B, 1, T, T) -> (B, T, C)."""
-        q = apply_rope(self._heads(self.q_proj(x)), cos, sin)
+    def forward(self, x, cos, sin, allowed, query=None):
+        """x (B, T, C), cos/sin (B, 1, T, D), allowed (B, 1, T, T) -> (B, T, C); with ``query`` (B, T)
+        one-hot, only that token's output is computed -> (B, 1, C)."""
         k = apply_rope(self._heads(self.k_proj(x)), cos, sin)
-        return self._merge(attend(q, k, self._heads(self.v_proj(x)), allowed))
+        v = self._heads(self.v_proj(x))
+        if query is not None:
+            pick = query.to(x.dtype)
+            x = (x * pick[:, :, None]).sum(1, keepdim=True)  # (B, 1, C)
+            cos = (cos * pick[:, None, :, None]).sum(2, keepdim=True)  # (B, 1, 1, D)
+            sin = (sin * pick[:, None, :, None]).sum(2, keepdim=True)
+            allowed = (allowed & query.bool()[:, None, :, None]).any(2, keepdim=True)  # (B, 1, 1, T)
+        q = apply_rope(self._heads(self.q_proj(x)), cos, sin)
+        return self._merge(attend(q, k, v, allowed))
 
     def step(self, x, cos, sin, k_cache, v_cache, slot, allowed):
         """x (N, 1, C); k/v_cache (N, H, W, D); slot (N, 1, W, 1) one-hot of the ring slot to write;
@@ -104,8 +113,11 @@ class Block(nn.Module):
         self.mlp_norm = RMSNorm(dim, eps)
         self.mlp = SwiGLU(dim, mlp_hidden)
 
-    def forward(self, x, cos, sin, allowed):
-        x = x + self.attn(self.attn_norm(x), cos, sin, allowed)
+    def forward(self, x, cos, sin, allowed, query=None):
+        y = self.attn(self.attn_norm(x), cos, sin, allowed, query)
+        if query is not None:
+            x = (x * query.to(x.dtype)[:, :, None]).sum(1, keepdim=True)  # (B, 1, C)
+        x = x + y
         return x + self.mlp(self.mlp_norm(x))
 
     def step(self, x, cos, sin, k_cache, v_cache, slot, allowed):
@@ -123,12 +135,17 @@ class CausalTransformer(nn.Module):
         self.norm = RMSNorm(dim, eps)
         self.n_heads, self.head_dim, self.rope_base = n_heads, dim // n_heads, rope_base
 
-    def forward(self, x: torch.Tensor, positions: torch.Tensor, allowed: torch.Tensor) -> torch.Tensor:
-        """x (B, T, C), positions (B, T) long, allowed (B, T, T) bool (query, key) -> (B, T, C)."""
+    def forward(self, x: torch.Tensor, positions: torch.Tensor, allowed: torch.Tensor,
+                query: torch.Tensor | None = None) -> torch.Tensor:
+        """x (B, T, C), positions (B, T) long, allowed (B, T, T) bool (query, key) -> (B, T, C).
+
+        ``query`` (B, T) one-hot: only that token's output is wanted -> (B, 1, C); the last layer
+        then computes one query instead of T (the others still need every token's keys).
+        """
         cos, sin = rope_angles(positions, self.head_dim, self.rope_base)
         cos, sin, allowed = cos.unsqueeze(1), sin.unsqueeze(1), allowed.unsqueeze(1)
-        for layer in self.layers:
-            x = layer(x, cos, sin, allowed)
+        for i, layer in enumerate(self.layers):
+            x = layer(x, cos, sin, allowed, query if i == len(self.layers) - 1 else None)
         return self.norm(x)
 
     def step(self, x, positions, k_cache, v_cache, valid):
