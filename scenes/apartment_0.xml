@@ -23,6 +23,8 @@
     <material name="floor_5" texture="floor_5" texrepeat="2.65 3.4" reflectance="0" />
     <material name="wall" rgba="0.9699 0.9456 0.9339 1" />
     <material name="ceiling" rgba="0.96 0.96 0.95 1" />
+    <material name="window" rgba="0.55 0.72 0.9 1" emission="0.3" specular="0.3" />
+    <material name="sill" rgba="0.95 0.95 0.93 1" />
     <mesh name="fan_blades_0" file="assets/fan_blades.stl" scale="0.4534 0.4534 0.03" />
     <mesh name="guitar_body_0" file="assets/guitar_body.stl" scale="0.3694 0.4926 0.1" />
     <mesh name="vase_tall_0" file="assets/vase_tall.stl" scale="0.3954 0.3954 0.5873" />
@@ -81,6 +83,14 @@
     <geom name="paint_4_east_1" type="box" size="0.001 0.75 1.25" pos="5.899 7.6 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_0" type="box" size="0.001 0.975 1.25" pos="3.101 6.025 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_1" type="box" size="0.001 0.175 1.25" pos="3.101 8.175 1.25" rgba="0.9108 0.8824 0.7453 1" contype="0" conaffinity="0" />
+    <geom name="window_2_0_pane" type="box" size="0.4411 0.002 0.5525" pos="7.2117 0.054 1.5487" material="window" contype="0" conaffinity="0" />
+    <geom name="window_2_0_sill" type="box" size="0.4911 0.025 0.015" pos="7.2117 0.077 0.9812" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_2_1_pane" type="box" size="0.002 0.6797 0.5347" pos="8.546 1.1087 1.5313" material="window" contype="0" conaffinity="0" />
+    <geom name="window_2_1_sill" type="box" size="0.025 0.7297 0.015" pos="8.523 1.1087 0.9815" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_4_0_pane" type="box" size="0.4516 0.002 0.5195" pos="3.8327 8.346 1.5001" material="window" contype="0" conaffinity="0" />
+    <geom name="window_4_0_sill" type="box" size="0.5016 0.025 0.015" pos="3.8327 8.323 0.9656" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_5_0_pane" type="box" size="0.002 0.2968 0.3336" pos="8.546 7.74 1.749" material="window" contype="0" conaffinity="0" />
+    <geom name="window_5_0_sill" type="box" size="0.025 0.3468 0.015" pos="8.523 7.74 1.4004" material="sill" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="4.4 4.3 0.025" pos="4.3 4.2 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="3.5595 3.2055 0" euler="0 0 90">
       <geom type="box" size="0.8373 0.4585 0.1323" pos="0 0 0.2123" rgba="0.6577 0.6023 0.5381 1" />

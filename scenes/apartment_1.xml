@@ -19,6 +19,8 @@
     <material name="floor_3" texture="floor_3" texrepeat="2.9 3.55" reflectance="0" />
     <material name="wall" rgba="0.9668 0.9719 0.9787 1" />
     <material name="ceiling" rgba="0.96 0.96 0.95 1" />
+    <material name="window" rgba="0.55 0.72 0.9 1" emission="0.3" specular="0.3" />
+    <material name="sill" rgba="0.95 0.95 0.93 1" />
     <mesh name="pot_0" file="assets/pot.stl" scale="0.2613 0.2613 0.3362" />
     <mesh name="foliage_0" file="assets/foliage.stl" scale="0.4759 0.4759 0.6188" />
     <mesh name="lampshade_0" file="assets/lampshade.stl" scale="0.4699 0.4699 0.32" />
@@ -62,6 +64,14 @@
     <geom name="paint_1_south_0" type="box" size="2.5 0.001 1.25" pos="2.55 0.051 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
     <geom name="paint_1_east_0" type="box" size="0.001 1.6 1.25" pos="5.049 1.65 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
     <geom name="paint_1_west_0" type="box" size="0.001 1.6 1.25" pos="0.051 1.65 1.25" rgba="0.7919 0.8843 0.9106 1" contype="0" conaffinity="0" />
+    <geom name="window_0_0_pane" type="box" size="0.4251 0.002 0.5779" pos="1.9404 7.346 1.5305" material="window" contype="0" conaffinity="0" />
+    <geom name="window_0_0_sill" type="box" size="0.4751 0.025 0.015" pos="1.9404 7.323 0.9377" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_0_1_pane" type="box" size="0.002 0.4328 0.5743" pos="0.054 4.476 1.4997" material="window" contype="0" conaffinity="0" />
+    <geom name="window_0_1_sill" type="box" size="0.025 0.4828 0.015" pos="0.077 4.476 0.9104" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_1_0_pane" type="box" size="0.002 0.7571 0.5905" pos="0.054 2.0371 1.5512" material="window" contype="0" conaffinity="0" />
+    <geom name="window_1_0_sill" type="box" size="0.025 0.8071 0.015" pos="0.077 2.0371 0.9457" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_3_0_pane" type="box" size="0.2947 0.002 0.3304" pos="5.9634 0.054 1.8009" material="window" contype="0" conaffinity="0" />
+    <geom name="window_3_0_sill" type="box" size="0.3447 0.025 0.015" pos="5.9634 0.077 1.4555" material="sill" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="4.1 3.8 0.025" pos="4 3.7 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="2.681 6.9013 0">
       <geom type="box" size="0.891 0.4477 0.1281" pos="0 0 0.2081" rgba="0.3215 0.48 0.2736 1" />

@@ -23,6 +23,8 @@
     <material name="floor_5" texture="floor_5" texrepeat="2.6 3.3" reflectance="0" />
     <material name="wall" rgba="0.9335 0.964 0.9546 1" />
     <material name="ceiling" rgba="0.96 0.96 0.95 1" />
+    <material name="window" rgba="0.55 0.72 0.9 1" emission="0.3" specular="0.3" />
+    <material name="sill" rgba="0.95 0.95 0.93 1" />
     <mesh name="pot_0" file="assets/pot.stl" scale="0.3792 0.3792 0.3725" />
     <mesh name="foliage_0" file="assets/foliage.stl" scale="0.6183 0.6183 0.4877" />
     <mesh name="lampshade_0" file="assets/lampshade.stl" scale="0.4895 0.4895 0.32" />
@@ -79,6 +81,18 @@
     <geom name="paint_0_east_0" type="box" size="0.001 0.825 1.25" pos="3.899 0.875 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
     <geom name="paint_0_east_1" type="box" size="0.001 0.625 1.25" pos="3.899 3.275 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
     <geom name="paint_0_west_0" type="box" size="0.001 1.925 1.25" pos="0.051 1.975 1.25" rgba="0.847 0.7949 0.9228 1" contype="0" conaffinity="0" />
+    <geom name="window_0_0_pane" type="box" size="0.6183 0.002 0.5994" pos="2.7392 0.054 1.5464" material="window" contype="0" conaffinity="0" />
+    <geom name="window_0_0_sill" type="box" size="0.6683 0.025 0.015" pos="2.7392 0.077 0.9321" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_0_1_pane" type="box" size="0.002 0.6486 0.5283" pos="0.054 2.509 1.4943" material="window" contype="0" conaffinity="0" />
+    <geom name="window_0_1_sill" type="box" size="0.025 0.6986 0.015" pos="0.077 2.509 0.951" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_1_0_pane" type="box" size="0.7056 0.002 0.5614" pos="8.2975 0.054 1.5315" material="window" contype="0" conaffinity="0" />
+    <geom name="window_1_0_sill" type="box" size="0.7556 0.025 0.015" pos="8.2975 0.077 0.9551" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_2_0_pane" type="box" size="0.559 0.002 0.5316" pos="7.4178 6.946 1.524" material="window" contype="0" conaffinity="0" />
+    <geom name="window_2_0_sill" type="box" size="0.609 0.025 0.015" pos="7.4178 6.923 0.9774" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_4_0_pane" type="box" size="0.5 0.002 0.6167" pos="5.9165 0.054 1.473" material="window" contype="0" conaffinity="0" />
+    <geom name="window_4_0_sill" type="box" size="0.55 0.025 0.015" pos="5.9165 0.077 0.8413" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_5_0_pane" type="box" size="0.289 0.002 0.2993" pos="5.7908 6.946 1.7288" material="window" contype="0" conaffinity="0" />
+    <geom name="window_5_0_sill" type="box" size="0.339 0.025 0.015" pos="5.7908 6.923 1.4145" material="sill" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="5.325 3.6 0.025" pos="5.225 3.5 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="2.6397 0.5206 0" euler="0 0 180">
       <geom type="box" size="0.9533 0.4696 0.1264" pos="0 0 0.2064" rgba="0.5733 0.1529 0.1525 1" />

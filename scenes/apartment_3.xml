@@ -23,6 +23,8 @@
     <material name="floor_5" texture="floor_5" texrepeat="2.55 2.7" reflectance="0" />
     <material name="wall" rgba="0.8822 0.8425 0.8022 1" />
     <material name="ceiling" rgba="0.96 0.96 0.95 1" />
+    <material name="window" rgba="0.55 0.72 0.9 1" emission="0.3" specular="0.3" />
+    <material name="sill" rgba="0.95 0.95 0.93 1" />
     <mesh name="pot_0" file="assets/pot.stl" scale="0.3934 0.3934 0.29" />
     <mesh name="foliage_0" file="assets/foliage.stl" scale="0.5755 0.5755 0.6905" />
     <mesh name="vase_round_0" file="assets/vase_round.stl" scale="0.16 0.16 0.1572" />
@@ -78,6 +80,14 @@
     <geom name="paint_4_east_1" type="box" size="0.001 0.6 1.25" pos="5.349 2.05 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_0" type="box" size="0.001 0.5 1.25" pos="2.601 0.55 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_1" type="box" size="0.001 0.275 1.25" pos="2.601 2.375 1.25" rgba="0.8238 0.7985 0.8841 1" contype="0" conaffinity="0" />
+    <geom name="window_1_0_pane" type="box" size="0.4168 0.002 0.54" pos="7.1259 0.054 1.4734" material="window" contype="0" conaffinity="0" />
+    <geom name="window_1_0_sill" type="box" size="0.4668 0.025 0.015" pos="7.1259 0.077 0.9183" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_2_0_pane" type="box" size="0.002 0.7483 0.6131" pos="0.054 5.5661 1.512" material="window" contype="0" conaffinity="0" />
+    <geom name="window_2_0_sill" type="box" size="0.025 0.7983 0.015" pos="0.077 5.5661 0.8839" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_5_0_pane" type="box" size="0.2772 0.002 0.3733" pos="0.6931 0.054 1.7536" material="window" contype="0" conaffinity="0" />
+    <geom name="window_5_0_sill" type="box" size="0.3272 0.025 0.015" pos="0.6931 0.077 1.3653" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_5_1_pane" type="box" size="0.002 0.2987 0.3303" pos="0.054 1.8125 1.7996" material="window" contype="0" conaffinity="0" />
+    <geom name="window_5_1_sill" type="box" size="0.025 0.3487 0.015" pos="0.077 1.8125 1.4542" material="sill" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="5.25 3.575 0.025" pos="5.15 3.475 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="5.8909 5.316 0" euler="0 0 90">
       <geom type="box" size="1.092 0.4399 0.1378" pos="0 0 0.2178" rgba="0.5828 0.1436 0.2248 1" />

@@ -21,6 +21,8 @@
     <material name="floor_4" texture="floor_4" texrepeat="2.75 3.35" reflectance="0" />
     <material name="wall" rgba="0.8563 0.8566 0.8867 1" />
     <material name="ceiling" rgba="0.96 0.96 0.95 1" />
+    <material name="window" rgba="0.55 0.72 0.9 1" emission="0.3" specular="0.3" />
+    <material name="sill" rgba="0.95 0.95 0.93 1" />
     <mesh name="pot_0" file="assets/pot.stl" scale="0.362 0.362 0.3711" />
     <mesh name="foliage_0" file="assets/foliage.stl" scale="0.475 0.475 0.555" />
     <mesh name="guitar_body_0" file="assets/guitar_body.stl" scale="0.3526 0.4702 0.1" />
@@ -76,6 +78,12 @@
     <geom name="paint_4_east_0" type="box" size="0.001 1.625 1.25" pos="10.099 1.675 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_0" type="box" size="0.001 0.425 1.25" pos="7.451 0.475 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_1" type="box" size="0.001 0.65 1.25" pos="7.451 2.65 1.25" rgba="1 0.9422 0.8692 1" contype="0" conaffinity="0" />
+    <geom name="window_0_0_pane" type="box" size="0.6779 0.002 0.593" pos="4.8544 6.346 1.4846" material="window" contype="0" conaffinity="0" />
+    <geom name="window_0_0_sill" type="box" size="0.7279 0.025 0.015" pos="4.8544 6.323 0.8766" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_4_0_pane" type="box" size="0.284 0.002 0.3601" pos="8.3754 0.054 1.706" material="window" contype="0" conaffinity="0" />
+    <geom name="window_4_0_sill" type="box" size="0.334 0.025 0.015" pos="8.3754 0.077 1.3308" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_4_1_pane" type="box" size="0.002 0.3473 0.3225" pos="10.096 1.1475 1.8187" material="window" contype="0" conaffinity="0" />
+    <geom name="window_4_1_sill" type="box" size="0.025 0.3973 0.015" pos="10.073 1.1475 1.4811" material="sill" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="5.175 3.3 0.025" pos="5.075 3.2 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="7.0745 5.8936 0">
       <geom type="box" size="0.8533 0.4554 0.1389" pos="0 0 0.2189" rgba="0.406 0.2997 0.4992 1" />

@@ -21,6 +21,8 @@
     <material name="floor_4" texture="floor_4" texrepeat="2.7 4.65" reflectance="0" />
     <material name="wall" rgba="0.9189 0.8721 0.8623 1" />
     <material name="ceiling" rgba="0.96 0.96 0.95 1" />
+    <material name="window" rgba="0.55 0.72 0.9 1" emission="0.3" specular="0.3" />
+    <material name="sill" rgba="0.95 0.95 0.93 1" />
     <mesh name="pot_0" file="assets/pot.stl" scale="0.432 0.432 0.2729" />
     <mesh name="foliage_0" file="assets/foliage.stl" scale="0.5097 0.5097 0.5373" />
     <mesh name="lampshade_0" file="assets/lampshade.stl" scale="0.4219 0.4219 0.32" />
@@ -82,6 +84,14 @@
     <geom name="paint_4_east_1" type="box" size="0.001 0.35 1.25" pos="6.849 6.95 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_0" type="box" size="0.001 0.525 1.25" pos="4.251 3.275 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
     <geom name="paint_4_west_1" type="box" size="0.001 1.3 1.25" pos="4.251 6 1.25" rgba="0.8366 0.8268 0.8775 1" contype="0" conaffinity="0" />
+    <geom name="window_2_0_pane" type="box" size="0.4061 0.002 0.5634" pos="3.3206 0.054 1.5615" material="window" contype="0" conaffinity="0" />
+    <geom name="window_2_0_sill" type="box" size="0.4561 0.025 0.015" pos="3.3206 0.077 0.983" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_3_0_pane" type="box" size="0.6341 0.002 0.5849" pos="8.6957 7.296 1.5018" material="window" contype="0" conaffinity="0" />
+    <geom name="window_3_0_sill" type="box" size="0.6841 0.025 0.015" pos="8.6957 7.273 0.902" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_3_1_pane" type="box" size="0.002 0.4493 0.6226" pos="9.596 6.5404 1.5164" material="window" contype="0" conaffinity="0" />
+    <geom name="window_3_1_sill" type="box" size="0.025 0.4993 0.015" pos="9.573 6.5404 0.8787" material="sill" contype="0" conaffinity="0" />
+    <geom name="window_4_0_pane" type="box" size="0.2569 0.002 0.297" pos="5.5988 7.296 1.7718" material="window" contype="0" conaffinity="0" />
+    <geom name="window_4_0_sill" type="box" size="0.3069 0.025 0.015" pos="5.5988 7.273 1.4598" material="sill" contype="0" conaffinity="0" />
     <geom name="ceiling" type="box" size="4.925 3.775 0.025" pos="4.825 3.675 2.525" material="ceiling" contype="0" conaffinity="0" group="1" />
     <body name="obj:sofa:0" pos="2.5262 6.871 0">
       <geom type="box" size="1.003 0.428 0.1254" pos="0 0 0.2054" rgba="0.5715 0.2444 0.1673 1" />

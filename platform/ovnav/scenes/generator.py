@@ -9,8 +9,7 @@ randomness comes from ``numpy.random.default_rng(seed)`` and every number is wri
 formatting, so one seed gives byte-identical files.
 
 Scene layout: the floor is a plane (collision) with a thin non-colliding coloured tile per room on
-top; walls are 2.5 m high boxes, some rooms with their own colour as a 2 mm non-colliding layer
-(``paint_<room>_<side>_<k>``) on the wall faces; the ceiling is one non-colliding box named ``ceiling`` in geom group 1;
+top; walls are 2.5 m high boxes, with non-colliding paint and windows on their faces (``decor``); the ceiling is one non-colliding box named ``ceiling`` in geom group 1;
 objects are bodies ``obj:<category>:<n>`` without joints.
 """
 
@@ -23,7 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ovnav.scenes import layout
+from ovnav.scenes import decor, layout
 from ovnav.scenes.furnishing import furnish
 from ovnav.scenes.labels import label_model, object_name
 from ovnav.scenes.mjcf import MeshAssets, fmt, object_body, sub, to_bytes
@@ -78,10 +77,12 @@ def _materials(asset: ET.Element, plan: layout.FloorPlan, rng: np.random.Generat
     wall = np.asarray(pick(rng, _WALLS)) + rng.uniform(-0.03, 0.03, 3)
     sub(asset, "material", name="wall", rgba=fmt(np.clip(wall, 0, 1), 1.0))
     sub(asset, "material", name="ceiling", rgba="0.96 0.96 0.95 1")
+    decor.materials(asset)
     return names
 
 
-def _structure(world: ET.Element, plan: layout.FloorPlan, floors: list[str], rng: np.random.Generator) -> None:
+def _structure(world: ET.Element, plan: layout.FloorPlan, floors: list[str], placed: list[Placed],
+               rng: np.random.Generator) -> None:
     b = plan.bounds
     sub(world, "light", name="sun", directional="true", pos=fmt(b.width / 2, b.depth / 2, 5), dir="0 0 -1",
         diffuse=fmt(rng.uniform(0.15, 0.25, 1).repeat(3)), specular="0 0 0", castshadow="false")
@@ -103,36 +104,12 @@ def _structure(world: ET.Element, plan: layout.FloorPlan, floors: list[str], rng
         for p_index, (centre, half) in enumerate(layout.wall_boxes(wall)):
             sub(world, "geom", name=f"wall_{w_index}_{p_index}", type="box", size=fmt(half), pos=fmt(centre),
                 material="wall")
-    _paint(world, plan, rng)
+    decor.paint(world, plan, rng)
+    decor.windows(world, plan, placed, rng)
     t = layout.WALL_THICKNESS_M
     sub(world, "geom", name="ceiling", type="box", size=fmt(b.width / 2 + t, b.depth / 2 + t, 0.025),
         pos=fmt(b.width / 2, b.depth / 2, layout.WALL_HEIGHT_M + 0.025), material="ceiling",
         contype="0", conaffinity="0", group="1")
-
-
-_PAINTS = ((0.80, 0.86, 0.92), (0.93, 0.86, 0.74), (0.78, 0.88, 0.80), (0.95, 0.82, 0.80), (0.85, 0.80, 0.90),
-           (0.98, 0.96, 0.86), (0.70, 0.74, 0.78))
-PAINT_M = 0.002
-"""Thickness of the non-colliding paint layer on a room's wall faces."""
-
-
-def _paint(world: ET.Element, plan: layout.FloorPlan, rng: np.random.Generator) -> None:
-    """Give about half of the rooms their own wall colour: a thin non-colliding layer on each wall face."""
-    for index, room in enumerate(plan.rooms):
-        if rng.random() < 0.5:
-            continue
-        colour = np.clip(np.asarray(pick(rng, _PAINTS)) + rng.uniform(-0.03, 0.03, 3), 0, 1)
-        rgba = fmt(colour, 1.0)
-        h = layout.WALL_HEIGHT_M / 2
-        for side, face, solid in layout.room_sides(plan, room, min_length_m=0.01):
-            inward = {"north": -1, "south": 1, "east": -1, "west": 1}[side] * PAINT_M / 2
-            for k, (a, b) in enumerate(solid):
-                if side in ("north", "south"):
-                    centre, half = (0.5 * (a + b), face + inward, h), ((b - a) / 2, PAINT_M / 2, h)
-                else:
-                    centre, half = (face + inward, 0.5 * (a + b), h), (PAINT_M / 2, (b - a) / 2, h)
-                sub(world, "geom", name=f"paint_{index}_{side}_{k}", type="box", size=fmt(half), pos=fmt(centre),
-                    rgba=rgba, contype="0", conaffinity="0")
 
 
 def _document(name: str, plan: layout.FloorPlan, placed: list[Placed], seed: int) -> tuple[bytes, dict[str, bytes]]:
@@ -146,7 +123,7 @@ def _document(name: str, plan: layout.FloorPlan, placed: list[Placed], seed: int
     asset = sub(root, "asset")
     floors = _materials(asset, plan, rng)
     world = sub(root, "worldbody")
-    _structure(world, plan, floors, rng)
+    _structure(world, plan, floors, placed, rng)
     meshes = MeshAssets()
     for p, instance in zip(placed, _instances(placed)):
         object_body(world, p.model, instance, p.pos_m, p.yaw_deg, meshes)
