@@ -76,9 +76,12 @@ def draw_topdown(grid: OccupancyGrid, model: mujoco.MjModel, labels, robot_xy_ya
     font_scale = 0.25 + 0.06 * scale
     for name, col, row, colour in tags:
         u, v = int((col + 0.5) * scale), int((height - 0.5 - row) * scale)
-        dark = tuple(int(c * 0.45) for c in colour)
-        cv2.putText(picture, name, (u - 3 * len(name) * scale // 4, v), cv2.FONT_HERSHEY_SIMPLEX,
-                    font_scale, dark, 1, cv2.LINE_AA)
+        dark = tuple(int(c * 0.35) for c in colour)
+        origin = (u - 3 * len(name) * scale // 4, v)
+        for du, dv in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            cv2.putText(picture, name, (origin[0] + du, origin[1] + dv), cv2.FONT_HERSHEY_SIMPLEX, font_scale,
+                        (255, 255, 255), 1, cv2.LINE_AA)
+        cv2.putText(picture, name, origin, cv2.FONT_HERSHEY_SIMPLEX, font_scale, dark, 1, cv2.LINE_AA)
     if robot_xy_yaw is not None:
         x, y, yaw = robot_xy_yaw
         u, v = world_to_pixel(grid, x, y, scale)
