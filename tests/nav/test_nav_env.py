@@ -105,7 +105,8 @@ def test_shortest_path_succeeds_in_a_shipped_scene(tmp_path, embeddings):
             if terminated or truncated:
                 break
         assert terminated and info["success"]
-        assert info["spl"] == pytest.approx(min(1.0, episodes[0].geodesic_distance_m / info["path_m"]))
+        l_opt = episode_io.load(path)[0].geodesic_distance_m  # as stored (4 decimals)
+        assert info["spl"] == pytest.approx(min(1.0, l_opt / info["path_m"]))
         assert info["spl"] > 0.85 and info["collisions"] == 0
         assert rewards[-1] > 5.0 - 0.001 - 1e-9
     finally:

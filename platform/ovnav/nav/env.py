@@ -23,14 +23,15 @@ are built when an episode first needs that scene.
 
 import math
 import string
+import warnings
 from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
 
 from ovnav.nav import metrics
-from ovnav.nav.episodes import Episode, load
-from ovnav.nav.generate import compile_scene, roomy_navigable, scene_grid
+from ovnav.nav.episodes import Episode, load_with_info
+from ovnav.nav.generate import compile_scene, scene_grid, scene_sha256
 from ovnav.nav.geodesic import DistanceField, GridGraph, cells_of_points, clearance_cost
 from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
 from ovnav.nav.teachers import PrivilegedState, Teacher, build_teacher
@@ -97,7 +98,12 @@ class ObjectNavEnv(gym.Env):
     def __init__(self, config: EnvConfig, episodes: list[Episode] | None = None,
                  goal_embeddings: dict[str, np.ndarray] | None = None, world_seed: int = 0):
         self.config = config
-        self.episodes = episodes if episodes is not None else load(config.episodes)
+        self.scene_digests: dict[str, str] = {}
+        self._warned: set[str] = set()
+        if episodes is None:
+            episodes, _, info = load_with_info(config.episodes)
+            self.scene_digests = dict(info.get("scene_sha256", {}))
+        self.episodes = episodes
         if not self.episodes:
             raise ValueError(f"{config.episodes}: no episodes")
         cam = profile(config.camera)
@@ -137,6 +143,7 @@ class ObjectNavEnv(gym.Env):
         if self._scene is not None and self._scene.name == name:
             return self._scene
         self._close_scene()
+        self._check_scene_digest(name)
         world = World(resolve_scene(name), camera=self.camera, seed=self.world_seed)
         renderer = CameraRenderer(world.model, world.camera_name, self.camera.width_px, self.camera.height_px,
                                   world.labels, depth=False, segmentation=True)
@@ -144,10 +151,18 @@ class ObjectNavEnv(gym.Env):
         model, data = compile_scene(name)
         labels = label_model(model, name)
         centres = {inst.name: data.geom_xpos[list(inst.geom_ids), :2].mean(axis=0) for inst in labels.instances}
-        planning = GridGraph(roomy_navigable(grid), grid.resolution_m,
+        planning = GridGraph(graph.navigable, grid.resolution_m,
                              clearance_cost(grid.free, grid.resolution_m, grid.robot_radius_m))
         self._scene = _Scene(name, world, renderer, grid, graph, planning, centres)
         return self._scene
+
+    def _check_scene_digest(self, name: str) -> None:
+        """Warn once per scene when the file differs from the one the episodes were made in."""
+        recorded = self.scene_digests.get(name)
+        if recorded and recorded != scene_sha256(name) and name not in self._warned:
+            self._warned.add(name)
+            warnings.warn(f"{self.config.episodes}: scene {name!r} changed since its episodes were generated; "
+                          "viewpoints and distances may be stale: regenerate with 'platform episodes generate'")
 
     def _fields_of(self, episode: Episode) -> tuple[DistanceField, DistanceField]:
         """(geodesic field, teachers' planning field) of the episode's goal set, computed once."""

@@ -14,7 +14,7 @@ from ovnav.console import emit
 from ovnav.errors import UserError
 from ovnav.nav import episodes as episode_io
 from ovnav.nav.episodes import SPLITS
-from ovnav.nav.generate import GenerateConfig, generate, scene_names
+from ovnav.nav.generate import GenerateConfig, generate, scene_names, scene_sha256
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -66,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
                             max_distance_m=args.max_distance, camera=args.camera)
     episodes = generate(scenes, config)
     info = {"generator": "ovnav.nav.generate", "seed": args.seed, "scenes": scenes, "camera": args.camera,
-            "min_distance_m": args.min_distance, "max_distance_m": args.max_distance}
+            "min_distance_m": args.min_distance, "max_distance_m": args.max_distance,
+            "scene_sha256": {s: scene_sha256(s) for s in scenes}}
     path = episode_io.save(args.out, episodes, args.split, info)
     result = summary(episodes, args.split) | {"out": str(path)}
     emit(result, args.json, text=f"wrote {len(episodes)} {args.split} episodes to {path}")

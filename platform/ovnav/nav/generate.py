@@ -8,9 +8,10 @@ split decides the categories and the goal text:
 - ``val_seen_synonyms``: seen categories that have synonyms, goal text = one synonym;
 - ``val_unseen``: the held-out (unseen) categories, goal text = the name.
 
-Starts and viewpoints lie on the largest component of the *roomy* navigable cells (navigable with all
-8 neighbours navigable): a passage only one cell wide is on the grid but not drivable with 30 deg
-turns and 0.25 m steps, so goals behind one are left out.
+The task's navigable set is the *roomy* navigable cells (navigable with all 8 neighbours navigable,
+a 5 cm margin on the exact robot-disc grid): a passage one cell wide is on the exact grid but not
+drivable with 30 deg turns and 0.25 m steps. Geodesic distances (episode files, reward, SPL) run
+on the roomy cells; starts and viewpoints lie on their largest component.
 
 Each episode draws a scene, then a category present there, then a start cell on the component whose
 geodesic distance to the nearest viewpoint lies in ``[min_distance_m, max_distance_m]``, and a yaw;
@@ -18,6 +19,7 @@ everything comes from one ``numpy`` generator seeded with ``seed``, so a seed gi
 Every episode is solvable: its start is navigable and its geodesic distance is finite.
 """
 
+import hashlib
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -80,10 +82,16 @@ def compile_scene(scene: str) -> tuple[mujoco.MjModel, mujoco.MjData]:
 
 @lru_cache(maxsize=16)
 def scene_grid(scene: str) -> tuple[OccupancyGrid, GridGraph]:
-    """The occupancy grid and its geodesic graph for a scene (cached per process)."""
+    """The occupancy grid and the task's geodesic graph (over its roomy cells) for a scene (cached
+    per process)."""
     model, _ = compile_scene(scene)
     grid = occupancy_grid(model)
-    return grid, GridGraph(grid.navigable, grid.resolution_m)
+    return grid, GridGraph(roomy_navigable(grid), grid.resolution_m)
+
+
+def scene_sha256(scene: str) -> str:
+    """Digest of the scene file, recorded in episode files so stale episodes can be detected."""
+    return hashlib.sha256(resolve_scene(scene).read_bytes()).hexdigest()
 
 
 def roomy_navigable(grid: OccupancyGrid) -> np.ndarray:

@@ -115,7 +115,7 @@ class GridGraph:
 
 
 def clearance_cost(free: np.ndarray, resolution_m: float, robot_radius_m: float,
-                   comfortable_m: float = 0.3, max_extra: float = 3.0) -> np.ndarray:
+                   comfortable_m: float = 0.25, max_extra: float = 2.0) -> np.ndarray:
     """(H, W) float cell costs for a planner that keeps off obstacles: 1 where the cell centre is at
     least ``comfortable_m`` from the nearest blocked cell, rising linearly to ``1 + max_extra`` at
     ``robot_radius_m``."""
