@@ -7,7 +7,9 @@ the fake robot's DDS reader receives that twist. Shares: decoding (the frame's p
 the receiver), observation assembly, inference, publishing (send_action -> DDS -> robot). The ZED X
 is absent (it needs its SDK): the policy sees a synthetic 960 x 600 image. ``--policy tiny`` (the
 default) is a randomly initialised ``tiny`` OVSegDT with the EfficientNet-Lite0 encoder, loaded
-through the checkpoint path; ``random`` measures the loop alone.
+through the checkpoint path; ``random`` measures the loop alone. The fake robot's DDS reader
+thread shares this process's GIL, so ``publish`` includes a thread hand-off the real robot (its own
+computer) does not pay.
 """
 
 import argparse

@@ -3,7 +3,7 @@
 ``Create3Link`` publishes ``geometry_msgs/Twist`` on ``cmd_vel`` (reliable writer, re-sent at
 ``cmd_rate_hz`` by a thread because the robot stops when commands go stale) and keeps the latest
 ``odom``, ``hazard_detection``, ``ir_intensity``, ``battery_state`` and ``dock_status`` from
-best-effort readers (sensor topics are best effort on the robot). Everything is plain CDR
+best-effort readers served by one thread (``ReaderThread``) (sensor topics are best effort on the robot). Everything is plain CDR
 (XCDR1) like ROS 2 over Cyclone.
 """
 
@@ -65,6 +65,45 @@ def command_qos():
                Policy.DataRepresentation(use_cdrv0_representation=True))
 
 
+class ReaderThread:
+    """Takes samples from DDS readers in one Python thread woken by a WaitSet.
+
+    Listeners would run Python inside Cyclone's delivery path; in one process (fake robot and
+    client, tests, the bench) that can deadlock on the GIL, so every reader is served from here.
+    ``handler(name, sample)`` gets each valid sample (``InvalidSample``s of vanished writers are skipped).
+    """
+
+    def __init__(self, participant, readers: dict[str, object], types: dict[str, type], handler,
+                 name: str = "dds-readers"):
+        from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
+
+        self._readers, self._types, self._handler = readers, types, handler
+        self._waitset = WaitSet(participant)
+        mask = SampleState.Any | ViewState.Any | InstanceState.Any
+        self._conditions = [ReadCondition(reader, mask) for reader in readers.values()]
+        for condition in self._conditions:
+            self._waitset.attach(condition)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        from cyclonedds.util import duration
+
+        while not self._stop.is_set():
+            self._waitset.wait(duration(milliseconds=50))
+            for name, reader in self._readers.items():
+                for sample in reader.take(16):
+                    if isinstance(sample, self._types[name]):
+                        self._handler(name, sample)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
+        for condition in self._conditions:
+            self._waitset.detach(condition)
+
+
 @dataclass
 class Create3State:
     """The latest of each sensor topic; ``received_s`` holds ``time.monotonic()`` of arrival per topic."""
@@ -98,7 +137,6 @@ class Create3Link:
         self.sent_count = 0
 
     def connect(self) -> None:
-        from cyclonedds.core import Listener
         from cyclonedds.pub import DataWriter
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
@@ -107,24 +145,15 @@ class Create3Link:
         domain, participant = open_participant(cfg.domain_id, cyclone_config_xml(cfg.network_interface, cfg.peers))
         cmd_topic = Topic(participant, m.dds_topic(cfg.namespace, "cmd_vel"), m.Twist)
         self._writer = DataWriter(participant, cmd_topic, qos=command_qos())
-        self._entities = [domain, participant, cmd_topic, self._writer]
+        readers = {}
         for name in m.SENSOR_TOPICS:
             topic = Topic(participant, m.dds_topic(cfg.namespace, name), m.TOPIC_TYPES[name])
-            listener = Listener(on_data_available=self._reader_callback(name))
-            self._entities += [topic, DataReader(participant, topic, qos=sensor_qos(), listener=listener)]
+            readers[name] = DataReader(participant, topic, qos=sensor_qos())
+        self._entities = [domain, participant, cmd_topic, self._writer, readers]
+        self._readers = ReaderThread(participant, readers, m.TOPIC_TYPES, self._store, "create3-readers")
         self._stop.clear()
         self._thread = threading.Thread(target=self._republish, name="create3-cmd_vel", daemon=True)
         self._thread.start()
-
-    def _reader_callback(self, name: str):
-        cls = m.TOPIC_TYPES[name]
-
-        def on_data(reader) -> None:
-            for sample in reader.take(8):
-                if isinstance(sample, cls):  # skip InvalidSample (a writer went away)
-                    self._store(name, sample)
-
-        return on_data
 
     def _store(self, name: str, msg) -> None:
         now = time.monotonic()
@@ -195,4 +224,5 @@ class Create3Link:
         for _ in range(3):
             self._write(0.0, 0.0)
         time.sleep(0.05)
+        self._readers.stop()
         self._entities.clear()

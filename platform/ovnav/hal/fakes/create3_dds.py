@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ovnav.hal.create3 import messages as m
-from ovnav.hal.create3.dds import command_qos, cyclone_config_xml, open_participant, sensor_qos
+from ovnav.hal.create3.dds import ReaderThread, command_qos, cyclone_config_xml, open_participant, sensor_qos
 
 IR_SENSOR_ANGLES_RAD = np.radians([65.3, 38.0, 20.0, 3.0, -14.25, -34.0, -65.3])
 """Approximate bearing of the 7 front IR sensors (left to right, as on the robot)."""
@@ -61,7 +61,6 @@ class FakeCreate3:
         self.stop()
 
     def start(self) -> None:
-        from cyclonedds.core import Listener
         from cyclonedds.pub import DataWriter
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
@@ -70,8 +69,9 @@ class FakeCreate3:
         topics = {name: Topic(participant, m.dds_topic(self.namespace, name), cls)
                   for name, cls in m.TOPIC_TYPES.items()}
         self._writers = {name: DataWriter(participant, topics[name], qos=sensor_qos()) for name in m.SENSOR_TOPICS}
-        reader = DataReader(participant, topics["cmd_vel"], qos=command_qos(),
-                            listener=Listener(on_data_available=self._on_cmd_vel))
+        reader = DataReader(participant, topics["cmd_vel"], qos=command_qos())
+        self._reader_thread = ReaderThread(participant, {"cmd_vel": reader}, {"cmd_vel": m.Twist},
+                                           self._on_cmd_vel, "fake-create3-cmd_vel")
         self._entities = [domain, participant, topics, reader]
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="fake-create3", daemon=True)
@@ -82,18 +82,16 @@ class FakeCreate3:
             self._stop.set()
             self._thread.join()
             self._thread = None
+            self._reader_thread.stop()
             self._writers.clear()
             self._entities.clear()
 
-    def _on_cmd_vel(self, reader) -> None:
+    def _on_cmd_vel(self, name: str, msg: m.Twist) -> None:
         now = time.monotonic()
-        for msg in reader.take(16):
-            if not isinstance(msg, m.Twist):
-                continue  # an InvalidSample: the writer went away
-            with self._lock:
-                self._command = (msg.linear.x, msg.angular.z)
-                self._command_time_s = now
-                self.received.append((now, msg.linear.x, msg.angular.z))
+        with self._lock:
+            self._command = (msg.linear.x, msg.angular.z)
+            self._command_time_s = now
+            self.received.append((now, msg.linear.x, msg.angular.z))
 
     def last_command(self) -> tuple[float, float, float] | None:
         with self._lock:
