@@ -6,6 +6,7 @@ import sys
 
 import trimesh
 
+from ovnav.cli import main
 from ovnav.scenes.generator import generate
 
 SCENE_OK = """<mujoco>
@@ -73,27 +74,36 @@ def test_check_reports_each_kind_of_bad_input(tmp_path):
     assert platform("scenes", "check", str(good)).returncode == 0
 
 
-def test_list_and_categories_json():
-    listing = json.loads(platform("scenes", "list", "--json").stdout)
-    assert {"studio", "apartment_0"} <= {s["name"] for s in listing["scenes"]}
-    categories = json.loads(platform("scenes", "list", "--categories", "--json").stdout)
+def in_process(capsys, *args):
+    """Run ``platform ARGS`` through ``ovnav.cli.main`` (as the console script does); (status, out, err)."""
+    status = main(list(args))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_list_and_categories_json(capsys):
+    status, out, _ = in_process(capsys, "scenes", "list", "--json")
+    listing = json.loads(out)
+    assert status == 0 and {"studio", "apartment_0"} <= {s["name"] for s in listing["scenes"]}
+    assert len(listing["categories_covered"]) == 48
+    categories = json.loads(in_process(capsys, "scenes", "list", "--categories", "--json")[1])
     sofa = next(c for c in categories if c["name"] == "sofa")
     assert "couch" in sofa["synonyms"] and sofa["split"] == "seen"
     assert any(c["split"] == "unseen" for c in categories)
 
 
-def test_generate_cli_writes_the_generator_bytes(tmp_path):
+def test_generate_cli_writes_the_generator_bytes(tmp_path, capsys):
     result = platform("scenes", "generate", "--seed", "3", "--rooms", "3", "--out", str(tmp_path))
     assert result.returncode == 0, result.stderr
     scene = generate(3, rooms=3)
     assert (tmp_path / "apartment_3.xml").read_bytes() == scene.xml
     for relative, data in scene.files.items():
         assert (tmp_path / relative).read_bytes() == data
-    assert_clean_failure(platform("scenes", "generate", "--seed", "1", "--rooms", "9", "--out", str(tmp_path)),
-                         "--rooms")
+    status, _, err = in_process(capsys, "scenes", "generate", "--seed", "1", "--rooms", "9", "--out", str(tmp_path))
+    assert status == 2 and "--rooms must be between 3 and 6" in err
 
 
-def test_import_round_trip(tmp_path):
+def test_import_round_trip(tmp_path, capsys):
     top = trimesh.creation.box([1.2, 0.8, 0.04]).apply_translation([0, 0, 0.73])
     legs = [trimesh.creation.box([0.05, 0.05, 0.71]).apply_translation([sx * 0.55, sy * 0.35, 0.355])
             for sx in (-1, 1) for sy in (-1, 1)]
@@ -112,5 +122,7 @@ def test_import_round_trip(tmp_path):
     checked = platform("scenes", "check", str(room), "--json")
     assert checked.returncode == 0, checked.stdout
     assert json.loads(checked.stdout)["files"][0]["objects"] == 1
-    assert_clean_failure(platform("scenes", "import", str(source), "--category", "spaceship"), "spaceship", "chair")
-    assert_clean_failure(platform("scenes", "import", str(tmp_path / "none.glb"), "--category", "sofa"), "none.glb")
+    status, _, err = in_process(capsys, "scenes", "import", str(source), "--category", "spaceship")
+    assert status == 2 and "spaceship" in err and "chair" in err
+    status, _, err = in_process(capsys, "scenes", "import", str(tmp_path / "none.glb"), "--category", "sofa")
+    assert status == 2 and "none.glb" in err
