@@ -153,3 +153,42 @@ def test_object_reach_and_topdown_picture():
     assert robot[0] > 150 and robot[1] < 80  # red disc, drawn with +y up
     r, c = grid.world_to_cell(1.0, 0.5)
     assert tuple(picture[(grid.shape[0] - 1 - r) * 3 + 1, c * 3 + 1]) not in ((255, 255, 255), (200, 200, 200))
+
+
+def _probe_model(scene_path, probe):
+    """The scene plus a free body holding one probe geom (kind, size) spanning 0.02 .. 1.41 m."""
+    spec = mujoco.MjSpec.from_file(str(scene_path))
+    body = spec.worldbody.add_body(name="probe", pos=[0, 0, 0.715])
+    body.add_freejoint()
+    body.add_geom(type=probe[0], size=probe[1])
+    return spec.compile()
+
+
+def _deepest_contact_m(model, data, xy):
+    data.qpos[:3] = (xy[0], xy[1], 0.715)
+    data.qpos[3:7] = (1, 0, 0, 0)
+    mujoco.mj_forward(model, data)
+    probe = model.body("probe").id
+    depths = [-c.dist for c in data.contact[: data.ncon] if probe in model.geom_bodyid[c.geom]]
+    return max(depths, default=-np.inf)
+
+
+def test_grid_agrees_with_mujoco_collisions_in_a_shipped_apartment():
+    """A robot-sized cylinder on any navigable cell touches nothing; a cell-sized box on any blocked cell
+    overlaps a geom (MuJoCo's own collision detection as the reference)."""
+    from ovnav.paths import SCENES_DIR
+
+    path = SCENES_DIR / "apartment_0.xml"
+    grid = occupancy_grid(mujoco.MjModel.from_xml_path(str(path)))
+    rng = np.random.default_rng(0)
+    robot = _probe_model(path, (mujoco.mjtGeom.mjGEOM_CYLINDER, [0.17, 0.695, 0]))
+    data = mujoco.MjData(robot)
+    cells = np.argwhere(grid.navigable)
+    for row, col in cells[rng.choice(len(cells), 200, replace=False)]:
+        assert _deepest_contact_m(robot, data, grid.cell_to_world(row, col)) < 1e-4, (row, col)
+    square = _probe_model(path, (mujoco.mjtGeom.mjGEOM_BOX, [0.025, 0.025, 0.695]))
+    data = mujoco.MjData(square)
+    cells = np.argwhere(~grid.free)
+    hits = [_deepest_contact_m(square, data, grid.cell_to_world(row, col)) > -0.005
+            for row, col in cells[rng.choice(len(cells), 200, replace=False)]]
+    assert all(hits)
