@@ -216,8 +216,8 @@ def object_reach_m(grid: OccupancyGrid, model: mujoco.MjModel, labels, target: n
     return reach
 
 
-def draw_topdown(grid, model, labels, robot_xy_yaw=None, path_xy=None, scale: int = 4):
+def draw_topdown(grid, model, labels, robot_xy_yaw=None, path_xy=None, scale: int = 4, data=None):
     """The top-down picture (H*scale, W*scale, 3) uint8 with +y up; see ``ovnav.scenes.topdown``."""
     from ovnav.scenes.topdown import draw_topdown as draw
 
-    return draw(grid, model, labels, robot_xy_yaw=robot_xy_yaw, path_xy=path_xy, scale=scale)
+    return draw(grid, model, labels, robot_xy_yaw=robot_xy_yaw, path_xy=path_xy, scale=scale, data=data)
