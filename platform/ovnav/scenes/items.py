@@ -11,12 +11,8 @@ from ovnav.scenes.objects import (BRIGHTS, DARK, FABRICS, FLAT, FLOOR, HUNG, MET
 from ovnav.scenes.vocabulary import by_key
 
 
-def _model(key: str, parts, placement: str, surface_z_m: float | None = None) -> ObjectModel:
-    parts = tuple(parts)
-    model = ObjectModel(by_key(key), parts, placement, surface_z_m)
-    if placement == HUNG:
-        model = ObjectModel(by_key(key), parts, placement, surface_z_m, float(model.bounds[0][2]))
-    return model
+def _model(key: str, parts, placement: str) -> ObjectModel:
+    return ObjectModel(by_key(key), tuple(parts), placement)
 
 
 def tv(rng: np.random.Generator) -> ObjectModel:

@@ -21,7 +21,7 @@ FLOOR = "floor"
 SURFACE = "surface"
 """Stands on the top of another object (a table, a counter, a nightstand, a bed or sofa seat)."""
 HUNG = "hung"
-"""Hangs on a wall; ``mount_z_m`` is the height of its lowest point."""
+"""Hangs on a wall; its parts are built at their height above the floor."""
 FLAT = "flat"
 """Lies flat on the floor (a rug): others may stand on it, and it does not collide."""
 PLACEMENTS = (WALL, FLOOR, SURFACE, HUNG, FLAT)
@@ -85,8 +85,6 @@ class ObjectModel:
     """Height of a top that SURFACE objects may stand on, or None."""
     surface_rect: tuple[float, float, float, float] | None = None
     """(x0, x1, y0, y1) of that top in the object frame (default: the whole bounding box)."""
-    mount_z_m: float = 0.0
-    """For HUNG objects: the height of the object's lowest point above the floor."""
     bounds: np.ndarray = field(init=False, compare=False)
     """(2, 3) min and max corner of all parts in the object frame."""
 
