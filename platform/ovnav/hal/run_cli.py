@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene", default=DEFAULT_SCENE, help="sim: a shipped scene name or an MJCF path")
     parser.add_argument("--policy", default=None,
                         help="a policy directory or shipped policy name (default: the shipped one); "
-                             "'expert' (sim only) runs the privileged teacher")
+                             "'expert' (sim only) runs the privileged teacher, 'random' a seeded baseline")
     parser.add_argument("--goal", action="append", default=[], help="a goal in words; repeat for a sequence")
     parser.add_argument("--max-steps", type=int, default=500, help="steps per goal")
     parser.add_argument("--record", type=Path, default=None, help="write an MCAP recording here")
