@@ -36,7 +36,7 @@ def assert_clean_failure(result, *needles):
 
 def test_check_reports_each_kind_of_bad_input(tmp_path):
     good = tmp_path / "good.xml"
-    good.write_text(SCENE_OK.format(body=CHAIR))
+    good.write_text("<!-- MuJoCo accepts '--' in comments (view with --mjcf) -->\n" + SCENE_OK.format(body=CHAIR))
     malformed = tmp_path / "malformed.xml"
     malformed.write_text(SCENE_OK.format(body=CHAIR).replace("</worldbody>", "</world>"))
     missing = tmp_path / "missing_asset.xml"

@@ -24,6 +24,7 @@ PENETRATION_M = 0.001
 _WARNINGS = {int(getattr(mujoco.mjtWarning, name)): name for name in dir(mujoco.mjtWarning)
              if name.startswith("mjWARN_")}
 _LABEL_LIKE = re.compile(r"^(obj|object)[:_\-.]", re.IGNORECASE)
+_XML_ERROR = re.compile(r"XML (parse )?error", re.IGNORECASE)
 _TRAILING_INDEX = re.compile(r"[\s_\-.:]*\d+$")
 
 
@@ -37,7 +38,8 @@ class LoadedScene:
 
 
 def _xml_error(path: Path) -> str | None:
-    """A message naming the line of a malformed XML file, or None when it parses."""
+    """A message naming the line and column of a malformed XML file, or None when Python's (stricter)
+    parser accepts it."""
     try:
         ET.parse(path)
     except ET.ParseError as err:
@@ -52,13 +54,13 @@ def load_scene(path: str | Path) -> LoadedScene:
     path = Path(path)
     if not path.is_file():
         raise UserError(f"{path}: no such scene file; give the path of an MJCF .xml file")
-    message = _xml_error(path)
-    if message:
-        raise UserError(message)
     try:
         model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as err:
         text = " ".join(str(err).split())
+        if _XML_ERROR.search(text):
+            raise UserError(_xml_error(path) or f"{path}: malformed XML ({text}); fix the markup there "
+                            "(every tag closed, attribute values quoted)") from None
         hint = ""
         if "resource not found" in text.lower() or "could not open file" in text.lower():
             hint = "; a referenced file (mesh, texture, include) is missing: check its file= path, which is " \
