@@ -24,6 +24,7 @@ PENETRATION_M = 0.001
 _WARNINGS = {int(getattr(mujoco.mjtWarning, name)): name for name in dir(mujoco.mjtWarning)
              if name.startswith("mjWARN_")}
 _LABEL_LIKE = re.compile(r"^(obj|object)[:_\-.]", re.IGNORECASE)
+_MISSING_FILE = re.compile(r"resource not found|could not open file|error opening file|no such file", re.IGNORECASE)
 _XML_ERROR = re.compile(r"XML (parse )?error", re.IGNORECASE)
 _TRAILING_INDEX = re.compile(r"[\s_\-.:]*\d+$")
 
@@ -58,14 +59,14 @@ def load_scene(path: str | Path) -> LoadedScene:
         model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as err:
         text = " ".join(str(err).split())
+        if _MISSING_FILE.search(text):
+            raise UserError(f"{path}: MuJoCo cannot compile it: {text}; a referenced file (mesh, texture, include) "
+                            "is missing: check its file= path, which is relative to the scene file (or to "
+                            "meshdir/texturedir)") from None
         if _XML_ERROR.search(text):
             raise UserError(_xml_error(path) or f"{path}: malformed XML ({text}); fix the markup there "
                             "(every tag closed, attribute values quoted)") from None
-        hint = ""
-        if "resource not found" in text.lower() or "could not open file" in text.lower():
-            hint = "; a referenced file (mesh, texture, include) is missing: check its file= path, which is " \
-                   "relative to the scene file (or to meshdir/texturedir)"
-        raise UserError(f"{path}: MuJoCo cannot compile it: {text}{hint}") from None
+        raise UserError(f"{path}: MuJoCo cannot compile it: {text}; fix that element") from None
     labels = label_model(model, source=str(path))
     return LoadedScene(path, model, labels)
 
