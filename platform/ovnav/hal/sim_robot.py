@@ -92,7 +92,8 @@ class SimRobot(Robot):
         if duration_s > 0:
             self.world.step(max(duration_s, create3.CONTROL_PERIOD_S))
 
-    def hazards(self) -> tuple[tuple[int, str], ...]:
+    def _hazards(self):
+        """(hazards as (type, sensor name) like the Create 3's hazard_detection, the raw sensor readings)."""
         readings = self.world.sensors()
         out = [(HAZARD_BUMP, zone) for zone in readings.bumped_zones]
         out += [(HAZARD_CLIFF, site.split("/")[-1]) for site, seen in zip(create3.CLIFF_SITES, readings.cliff) if seen]
@@ -101,7 +102,7 @@ class SimRobot(Robot):
     def get_odometry(self) -> dict[str, Any]:
         x, y, yaw = self.world.odometry()
         v, w = self.world.odometry_twist()
-        hazards, readings = self.hazards()
+        hazards, readings = self._hazards()
         kinds = {kind for kind, _ in hazards}
         return {"odom.x_m": x, "odom.y_m": y, "odom.yaw_rad": yaw, "odom.linear_mps": v, "odom.angular_radps": w,
                 "hazard.bump": HAZARD_BUMP in kinds, "hazard.cliff": HAZARD_CLIFF in kinds, "hazards": hazards,
@@ -132,7 +133,7 @@ class SimRobot(Robot):
 
     def send_action(self, action: dict[str, float]) -> dict[str, float]:
         now = self.world.time_s
-        self.guard.observe(now, self.hazards()[0])
+        self.guard.observe(now, self._hazards()[0])
         cmd = self.guard.request(action["linear_mps"], action["angular_radps"], now)
         v, w = self.world.set_twist(cmd.linear_mps, cmd.angular_radps)
         return {"linear_mps": float(v), "angular_radps": float(w)}

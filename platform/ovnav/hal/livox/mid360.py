@@ -97,10 +97,12 @@ class Mid360Lidar(LidarSource):
 
     def connect(self) -> None:
         cfg = self.config
+        self._data_socks: list[socket.socket] = []
         self._cmd_sock = self._bind(cfg.host_command_port)
-        self._cmd_sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
-        self._data_socks = [self._bind(cfg.host_point_port), self._bind(cfg.host_imu_port)]
         try:
+            self._cmd_sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+            for port in (cfg.host_point_port, cfg.host_imu_port):
+                self._data_socks.append(self._bind(port))
             self.device = self._discover()
             if cfg.configure:
                 self._configure()
