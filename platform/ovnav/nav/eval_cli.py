@@ -25,6 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n", type=int, default=None, help="evaluate the first N episodes (default: all)")
     parser.add_argument("--seeds", type=int, default=1, help="number of seeds (0..K-1)")
     parser.add_argument("--camera", default="ovon", help="camera profile")
+    parser.add_argument("--text-encoder", default="minilm",
+                        help="goal text encoder for teachers (a checkpoint uses the one it was trained with)")
     parser.add_argument("--json", dest="json_out", default=None, help="write the full result here")
     parser.add_argument("--pictures", type=int, default=4, help="top-down pictures of the first N episodes")
     parser.add_argument("--pictures-dir", default=None, help="where the pictures go")
@@ -34,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def table(summary: dict) -> str:
     lines = [
-        f"episodes {summary['episodes']} x seeds {len(summary['seeds'])}",
+        f"episodes {summary['episodes'] // max(1, len(summary['seeds']))} x seeds {len(summary['seeds'])}",
         *(f"{k.upper():<10} {summary[k]['mean']:.3f} +- {summary[k]['std']:.3f}" for k in ("sr", "spl", "collisions")),
         "",
         f"{'category':<18} {'n':>4} {'SR':>6} {'SPL':>6} {'coll':>6}",
@@ -49,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
     if args.n is not None:
         episodes = episodes[: args.n]
     seeds = list(range(max(1, args.seeds)))
-    config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps)
+    config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps,
+                       text_encoder=args.text_encoder)
     with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update)

@@ -2,12 +2,13 @@
 
 A policy is anything with ``reset()`` at episode start and ``act(obs, env) -> int``. Teachers become
 policies through ``TeacherPolicy`` (they read ``env.privileged_state()``); trained checkpoints through
-``load_policy`` (the policy package's checkpoint API, see ``CHECKPOINT_HOOK``). Episodes run grouped by
+``load_policy`` (the policy package's checkpoint API, see ``CHECKPOINT_HOOK``), and the env then embeds
+goals with the text encoder the checkpoint was trained with. Episodes run grouped by
 scene (each scene is loaded once) and once per seed; the seed drives the policy's randomness and the
 env's generator (seed ``s``: episode ``i`` resets with ``seed = s * 1_000_003 + i``).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Protocol
 
@@ -91,10 +92,14 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     ordered = sorted(episodes, key=lambda e: e.scene)
     run = EvalRun()
     pictured = {e.episode_id for e in episodes[:pictures]}
+    first = load_policy(policy_spec, seeds[0])
+    trained_with = getattr(getattr(first, "config", None), "text_encoder", None)
+    if trained_with and trained_with != config.text_encoder:
+        config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects
     env = ObjectNavEnv(config, episodes=ordered)
     try:
         for seed in seeds:
-            policy = load_policy(policy_spec, seed)
+            policy = first if seed == seeds[0] else load_policy(policy_spec, seed)
             for index, episode in enumerate(ordered):
                 run.results.append(run_episode(env, policy, episode, seed, index))
                 if seed == seeds[0] and episode.episode_id in pictured:

@@ -1,0 +1,35 @@
+"""'platform eval': teachers and a checkpoint through the policy package's hook, JSON and pictures."""
+
+import json
+
+from ovnav.cli import main
+
+
+def test_eval_shortest_path_json_and_pictures(two_rooms_episodes, tmp_path, capsys):
+    path, _ = two_rooms_episodes
+    out = tmp_path / "sp.json"
+    assert main(["eval", "--policy", "shortest-path", "--episodes", str(path), "--n", "2", "--json", str(out),
+                 "--pictures", "1", "--quiet"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["summary"]["sr"]["mean"] == 1.0 and doc["summary"]["spl"]["mean"] > 0.8
+    assert len(doc["episodes"]) == 2 and set(doc["summary"]["per_category"]) <= {"vase", "fan"}
+    assert len(doc["pictures"]) == 1 and (tmp_path / "sp_topdown").is_dir()
+    assert "SR" in capsys.readouterr().out
+
+
+def test_eval_random_over_seeds_and_a_checkpoint(two_rooms_episodes, tmp_path):
+    from ovnav.policy.checkpoint import save_checkpoint
+    from ovnav.policy.model import build_policy
+
+    path, _ = two_rooms_episodes
+    out = tmp_path / "random.json"
+    assert main(["eval", "--policy", "random", "--episodes", str(path), "--n", "2", "--seeds", "2",
+                 "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["summary"]["seeds"] == [0, 1] and len(doc["episodes"]) == 4
+    checkpoint = save_checkpoint(tmp_path / "tiny", build_policy("tiny"), data="random init")
+    out = tmp_path / "tiny.json"
+    assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--n", "1", "--max-steps", "3",
+                 "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+    record = json.loads(out.read_text())["episodes"][0]
+    assert 1 <= record["steps"] <= 3
