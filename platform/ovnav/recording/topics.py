@@ -22,6 +22,3 @@ RUN = "/run"
 ODOM_FRAME = "odom"
 BASE_FRAME = "base_link"
 CAMERA_FRAME = "camera"
-LIDAR_FRAME = "lidar"
-
-JSON_TOPICS = (STEP, CMD_VEL, HAZARDS, POLICY, RUN)
