@@ -1,8 +1,8 @@
 """OVSegDT as a ``TrainablePolicy``: the frozen image encoder, the network and its step cache.
 
 Per frame (``frame_inputs``, once, stored in the rollout): the frozen encoder's features (N, Di),
-the goal mask resized to ``mask_px`` x ``mask_px`` uint8 by max-pooling (any goal pixel in a cell
-keeps it, so small far objects survive), the goal embedding (N, Dt) and the previous-action token.
+the goal mask squashed to ``mask_px`` x ``mask_px`` uint8 by the deployed policy's
+``squash_mask`` (max pooling: small far objects survive), the goal embedding (N, Dt) and the previous-action token.
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
 GT mask, else it is the input mask (method.md, "Segmentation head").
 
@@ -14,20 +14,17 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from torch.nn import functional as F
 
 from ovnav.policy.config import PolicyConfig, preset
 from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder
 from ovnav.policy.model import OVSegDT
+from ovnav.policy.navigator import squash_mask
 from ovnav.policy.seg_head import seg_loss
 
 
 def resize_mask(mask: np.ndarray | torch.Tensor, size_px: int) -> torch.Tensor:
-    """(N, H, W) 0/1 masks -> (N, size, size) uint8; a cell is 1 when any pixel it covers is 1."""
-    m = torch.as_tensor(np.asarray(mask)).to(torch.float32)
-    if m.shape[-2:] == (size_px, size_px):
-        return m.to(torch.uint8)
-    return F.adaptive_max_pool2d(m[:, None], (size_px, size_px))[:, 0].to(torch.uint8)
+    """(N, H, W) 0/1 masks -> (N, size, size) uint8, exactly as the deployed policy squashes them."""
+    return squash_mask(mask, size_px)
 
 
 class OVSegDTAgent:
