@@ -18,6 +18,9 @@ import numpy as np
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ovnav.learning.config import HelpFormatter
+
+    parser.formatter_class = HelpFormatter
     parser.add_argument("--config", default="cpu-small", help="policy preset")
     parser.add_argument("--scene", default="studio", help="scene to generate the episodes in")
     parser.add_argument("--envs", type=int, default=2, help="envs (in this process)")

@@ -154,7 +154,8 @@ def field_docs(cls: type) -> dict[str, str]:
 def add_config_arguments(parser: argparse.ArgumentParser, skip: tuple[str, ...] = ()) -> None:
     """Add ``--field-name`` options for every ``TrainConfig`` field (help from its docstring).
 
-    Defaults are ``None`` so that only options the user gave override a resumed run's config.
+    Absent options are left out of the namespace (``SUPPRESS``), so only options the user gave
+    override a resumed run's config.
     """
     docs = field_docs(TrainConfig)
     group = parser.add_argument_group("training hyperparameters (defaults: paper tables A and B)")
@@ -164,10 +165,15 @@ def add_config_arguments(parser: argparse.ArgumentParser, skip: tuple[str, ...] 
         flag = "--" + f.name.replace("_", "-")
         help_text = f"{docs.get(f.name, '')} (default: {f.default})"
         if f.type in (bool, "bool"):
-            group.add_argument(flag, dest=f.name, default=None, type=_parse_bool, metavar="true|false", help=help_text)
+            group.add_argument(flag, dest=f.name, default=argparse.SUPPRESS, type=_parse_bool, metavar="true|false",
+                               help=help_text)
         else:
             kind = {"int": int, "float": float, "str": str}.get(f.type if isinstance(f.type, str) else f.type.__name__)
-            group.add_argument(flag, dest=f.name, default=None, type=kind, help=help_text)
+            group.add_argument(flag, dest=f.name, default=argparse.SUPPRESS, type=kind, help=help_text)
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """Keeps the module docstring's layout and shows defaults."""
 
 
 def _parse_bool(text: str) -> bool:

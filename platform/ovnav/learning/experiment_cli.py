@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ovnav.errors import UserError
-from ovnav.learning.config import ALGOS
+from ovnav.learning.config import ALGOS, HelpFormatter
 
 DEFAULT_PAIRS = ("dagger-ppo>dagger", "early-switch>dagger-ppo", "ealm>dagrl", "ealm>ppo")
 ABLATIONS = ("mask+text", "mask", "text")
@@ -29,9 +29,10 @@ METRICS = (("sr", "greater"), ("spl", "greater"), ("collisions", "less"))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = HelpFormatter
     sub = parser.add_subparsers(dest="experiment", required=True)
     p = sub.add_parser("ealm-vs-baselines", help="EALM vs PPO, DAgger, DAgger+PPO, EarlySwitcher, DagRL",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                       formatter_class=HelpFormatter)
     p.add_argument("--train-episodes", type=Path, required=True, help="training episode file")
     p.add_argument("--eval-episodes", type=Path, nargs="+", required=True,
                    help="evaluation episode files (e.g. val_seen, val_seen_synonyms, val_unseen); the last one "

@@ -25,6 +25,9 @@ LOSSES = [("loss/ppo_actor", "PPO actor"), ("loss/value", "critic"), ("loss/dagg
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ovnav.learning.config import HelpFormatter
+
+    parser.formatter_class = HelpFormatter
     parser.add_argument("runs", nargs="+", type=Path, help="run directories written by 'platform train'")
     parser.add_argument("--out", type=Path, default=Path("figures"), help="folder for the PNGs")
     parser.add_argument("--smooth", type=int, default=1, help="moving average over this many updates")

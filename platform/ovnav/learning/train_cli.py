@@ -15,18 +15,20 @@ import sys
 from pathlib import Path
 
 from ovnav.errors import UserError
-from ovnav.learning.config import (ALGOS, TrainConfig, add_config_arguments, config_overrides, load_config,
-                                   save_config)
+from ovnav.learning.config import (ALGOS, HelpFormatter, TrainConfig, add_config_arguments, config_overrides,
+                                   load_config, save_config)
 
 CONFIG_JSON = "config.json"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = HelpFormatter
     parser.add_argument("--out", required=True, type=Path, help="run directory (created)")
-    parser.add_argument("--algo", choices=ALGOS, default=None, help="training algorithm (default: ealm)")
-    parser.add_argument("--config", default=None, help="policy preset of ovnav.policy.config (default: cpu-small)")
-    parser.add_argument("--envs", type=int, default=None, help="environments per rank (default: 40)")
-    parser.add_argument("--steps", type=int, default=None, help="total env steps over all ranks (default: 200M)")
+    keep = argparse.SUPPRESS  # absent: the saved value on --resume, else the default named in the help
+    parser.add_argument("--algo", choices=ALGOS, default=keep, help="training algorithm (default: ealm)")
+    parser.add_argument("--config", default=keep, help="policy preset of ovnav.policy.config (default: cpu-small)")
+    parser.add_argument("--envs", type=int, default=keep, help="environments per rank (default: 40)")
+    parser.add_argument("--steps", type=int, default=keep, help="total env steps over all ranks (default: 200M)")
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     parser.add_argument("--episodes", type=Path, default=None, help="training episode file (platform episodes)")
     parser.add_argument("--scenes", nargs="+", default=None,
@@ -62,7 +64,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
     """The run's training config and settings: saved ones on --resume, overridden by given options."""
     overrides = config_overrides(args)
     for name, key in (("algo", "algo"), ("envs", "num_envs"), ("steps", "total_steps")):
-        if getattr(args, name) is not None:
+        if getattr(args, name, None) is not None:
             overrides[key] = getattr(args, name)
     config_path = args.out / CONFIG_JSON
     if args.resume:
@@ -73,7 +75,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         raise UserError(f"{args.out} already holds a run; pass --resume to continue it or choose another --out")
     config = TrainConfig.from_dict({**TrainConfig(num_envs=40).to_dict(), **overrides}, source="command line")
     settings = {
-        "policy": args.config or "cpu-small",
+        "policy": getattr(args, "config", None) or "cpu-small",
         "episodes": str(args.episodes) if args.episodes else None,
         "scenes": args.scenes,
         "n_episodes": args.n_episodes,
