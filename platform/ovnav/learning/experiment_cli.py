@@ -43,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--envs", type=int, default=4, help="envs per run")
     p.add_argument("--config", default="cpu-small", help="policy preset")
     p.add_argument("--eval-n", type=int, default=50, help="episodes per eval file (the first N)")
+    p.add_argument("--max-steps", type=int, default=500, help="eval episode step cap (the benchmark's is 500)")
     p.add_argument("--pairs", nargs="+", default=list(DEFAULT_PAIRS), help="t-test pairs 'A>B'")
     p.add_argument("--image-size", default=None, metavar="WxH", help="render size for training and eval")
     p.add_argument("--no-ablation", action="store_true", help="skip the observation ablation")
@@ -93,7 +94,8 @@ class AblatedObservation:
         return self.policy.act(obs, env)
 
 
-def evaluate_policy(policy_dir: Path, episodes_file: Path, n: int, image_size, mode: str = "mask+text") -> dict:
+def evaluate_policy(policy_dir: Path, episodes_file: Path, n: int, image_size, mode: str = "mask+text",
+                    max_steps: int = 500) -> dict:
     """Greedy SR, SPL and mean collisions of a policy on the first ``n`` episodes of a file."""
     from ovnav.nav.env import EnvConfig, ObjectNavEnv
     from ovnav.nav.episodes import load
@@ -103,7 +105,7 @@ def evaluate_policy(policy_dir: Path, episodes_file: Path, n: int, image_size, m
     episodes = sorted(load(episodes_file)[:n], key=lambda e: e.scene)
     policy = AblatedObservation(load_navigation_policy(policy_dir, seed=0), mode)
     config = EnvConfig(episodes=str(episodes_file), text_encoder=policy.policy.config.text_encoder,
-                       image_size_px=image_size)
+                       image_size_px=image_size, max_steps=max_steps)
     env = ObjectNavEnv(config, episodes=episodes)
     try:
         results = [run_episode(env, policy, e, seed=0, index=i) for i, e in enumerate(episodes)]
@@ -173,13 +175,13 @@ def run(args: argparse.Namespace) -> int:
     for algo in args.algos:
         for seed in range(args.seeds):
             run_dir = train_run(args, algo, seed)
-            scores = {split: evaluate_policy(run_dir / "policy", f, args.eval_n, image_size)
+            scores = {split: evaluate_policy(run_dir / "policy", f, args.eval_n, image_size, max_steps=args.max_steps)
                       for split, f in zip(splits, args.eval_episodes)}
             per_seed.setdefault(algo, []).append(scores)
             if algo == "ealm" and not args.no_ablation:
                 for mode in ABLATIONS:
                     ablation[mode].append(scores[splits[-1]] if mode == "mask+text" else evaluate_policy(
-                        run_dir / "policy", args.eval_episodes[-1], args.eval_n, image_size, mode))
+                        run_dir / "policy", args.eval_episodes[-1], args.eval_n, image_size, mode, args.max_steps))
     results = {"splits": splits, "per_seed": per_seed, "t_tests": t_tests(per_seed, args.pairs, splits),
                "ablation": {m: v for m, v in ablation.items() if v}, "ablation_split": splits[-1],
                "steps": args.steps, "envs": args.envs, "seeds": args.seeds, "config": args.config}
