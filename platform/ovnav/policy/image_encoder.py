@@ -14,12 +14,13 @@ Encoders (``IMAGE_ENCODERS``):
 - ``siglip-b16-256`` (768-d, 92.9M parameters): the paper's encoder; weights from a local file.
 
 Why EfficientNet-Lite0 is the embedded default (measured by ``platform bench policy --encoders``,
-2 torch threads, batch 1, 224x224; see policies/README.md for the numbers of one run): it is about
-10x faster per frame than SigLIP-B on the CPU, starts pretrained (semantic features for free, unlike
-a small CNN trained end to end from reward), and, being frozen, lets the rollout buffer cache its
-features so training never backpropagates through pixels. A small end-to-end CNN is faster per
-frame but must be run forward *and* backward on every training pass (no caching) and learns its
-visual features from scratch, which costs far more environment steps than 2 cores can render.
+batch 1, one frame; policies/README.md has the numbers of one run): it is about 13x faster per
+frame than SigLIP-B/16-256 on the CPU (3.4M vs 92.9M parameters), starts pretrained (semantic
+features for free, unlike a small CNN trained end to end from reward), and, being frozen, lets the
+rollout buffer cache its features so training never backpropagates through pixels. A small end-to-end CNN (measured: 0.22x
+Lite0's forward time, 0.4x with its backward pass) must run forward *and* backward on every
+training pass (no caching) and learns its visual features from scratch, which costs far more
+environment steps than 2 cores can render.
 """
 
 from dataclasses import dataclass
