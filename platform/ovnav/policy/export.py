@@ -10,6 +10,7 @@ Inputs:  image_features (N, Di) f32, text (N, Dt) f32, prev_action (N,) i64, goa
 Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).
 """
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +58,8 @@ def export_onnx(model: OVSegDT, path: str | Path, n_envs: int = 1) -> Path:
     dynamic = {name: {0: "n_envs"} for name in INPUTS + OUTPUTS}
     tmp = path.with_name(f".{path.name}.tmp")
     try:
-        with torch.no_grad():
+        with torch.no_grad(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", torch.jit.TracerWarning)  # shape checks traced as constants
             torch.onnx.export(_StepGraph(model), example_inputs(model, n_envs), str(tmp), input_names=list(INPUTS),
                               output_names=list(OUTPUTS), dynamic_axes=dynamic, opset_version=OPSET, dynamo=False)
         tmp.replace(path)
