@@ -3,11 +3,12 @@
     platform calibrate --segmenter embedded --episodes scenes/episodes/train.json.gz --n 60
     platform calibrate --segmenter yoloe --scenes apartment_0 apartment_1 --frames-per-scene 120
 
-Frames are rendered at the camera profile's full resolution (as the env gives them) and come from an episode file (per episode: the start pose turned through 12 headings of 30 deg,
-plus up to two goal viewpoints facing the nearest goal instance; the goal is the episode's text)
-or, with ``--scenes``, from random navigable views of scenes, each scored for one visible goal
-(when any) and one absent goal. Use a split you will not evaluate on (``train``, or other scenes): the
-file records what it was calibrated on. Per category the threshold on the grid 0.01, 0.05, 0.1 ...
+Frames are rendered at the camera profile's full resolution (as the env gives them). They come
+from an episode file (per episode: the start pose turned through 12 headings of 30 deg, plus up to
+two goal viewpoints facing the nearest goal instance; the goal is the episode's text) or, with
+``--scenes``, from random navigable views of scenes, each scored for one visible goal (when any) and
+one absent goal. Use a split you will not evaluate on (``train``, or other scenes): the file
+records what it was calibrated on. Per category the threshold on the grid 0.01, 0.05, 0.1 ...
 0.5 with the best frame accuracy (TP + TN) / frames of the appendix H.2 outcomes is kept (ties: the
 value nearest the segmenter's default; categories with fewer than ``--min-frames`` frames keep the
 default). Writes ``thresholds.json`` beside the segmenter (``--out`` elsewhere) and prints the

@@ -151,8 +151,7 @@ class SceneViewRenderer:
         self.data.mocap_pos[self._mocap] = (x_m, y_m, height_m)
         self.data.mocap_quat[self._mocap] = camera_quat(rng.uniform(-math.pi, math.pi), pitch_rad)
         self.model.cam_fovy[self._camera_id] = profile.vfov_deg
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_camlight(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
 
     def render_pose(self, x_m: float, y_m: float, yaw_rad: float, profile: CameraProfile, pitch_deg: float = 0.0
                     ) -> tuple[np.ndarray, np.ndarray]:
@@ -168,8 +167,7 @@ class SceneViewRenderer:
         self.data.mocap_pos[self._mocap] = (x_m, y_m, profile.mount_height_m)
         self.data.mocap_quat[self._mocap] = camera_quat(yaw_rad, math.radians(profile.pitch_deg + pitch_deg))
         self.model.cam_fovy[self._camera_id] = profile.vfov_deg
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_camlight(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
         frame = self._renderers[profile.name].render(self.data)
         return frame.rgb, frame.category_id
 

@@ -12,7 +12,8 @@ the augmented image). Each frame is scored with the H.2 metrics under ``info["ca
     ...
     env.seg_metrics.summary()               # {"fpr", "fnr", "mean_iou", "tp", ..., "per_category": {...}}
 
-``wrap_env(env, name, ...)`` builds the segmenter by name first (for worker processes).
+``wrap_env(env, name, ...)`` builds the segmenter by name first (for worker processes);
+``add_segmenter_arguments(parser)`` + ``wrap_from_args(env, args)`` give a CLI the same options.
 """
 
 from pathlib import Path
@@ -87,3 +88,19 @@ class _LightingOnly(gym.ObservationWrapper):
 
     def observation(self, observation: dict) -> dict:
         return {**observation, "rgb": self.lighting(observation["rgb"])}
+
+
+def add_segmenter_arguments(parser) -> None:
+    """The predicted-mask options shared by ``platform eval`` and ``platform train``."""
+    parser.add_argument("--segmenter", default=None,
+                        help="goal masks from this segmenter (embedded, yoloe) instead of the simulator's")
+    parser.add_argument("--segmenter-weights", type=Path, default=None, help="the segmenter's weights file or folder")
+    parser.add_argument("--segmenter-thresholds", type=Path, default=None,
+                        help="calibrated thresholds JSON (default: thresholds.json beside the segmenter, if any)")
+    parser.add_argument("--lighting-seed", type=int, default=None,
+                        help="apply the appendix H.1 random lighting augmentation to rgb (seeded)")
+
+
+def wrap_from_args(env: gym.Env, args) -> gym.Env:
+    """``wrap_env`` with the options of ``add_segmenter_arguments``."""
+    return wrap_env(env, args.segmenter, args.segmenter_weights, args.segmenter_thresholds, args.lighting_seed)
