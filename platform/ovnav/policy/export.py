@@ -8,6 +8,9 @@ PyTorch (onnxruntime on the robot computer) carries the cache between calls exac
 Inputs:  image_features (N, Di) f32, text (N, Dt) f32, prev_action (N,) i64, goal_mask (N, 224, 224)
          f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool.
 Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).
+
+Uses torch's TorchScript-based exporter (``dynamo=False``, deprecated since torch 2.9): the newer
+torch.export-based exporter needs the ``onnxscript`` package, which this platform does not install.
 """
 
 import warnings
