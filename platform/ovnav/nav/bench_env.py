@@ -3,10 +3,11 @@
     platform bench env [--scene apartment_4] [--steps 200] [--workers 2] [--json]
 
 ``raw``: ``World.execute`` of a random move then one ``CameraRenderer.render`` (RGB + segmentation, as
-the env renders), nothing else: the floor the env cannot beat. ``env_1``: ``ObjectNavEnv.step`` with
+the env renders) on the env's own world and renderer, nothing else: the limit the env cannot beat. ``env_1``: ``ObjectNavEnv.step`` with
 the same random moves (goal mask, distance lookup, reward, info; resets included). ``env_N``: the
-vectorised env with N spawned workers, counted as env steps summed over workers. Ratios are measured
-in one run; absolute numbers depend on the machine and its load.
+vectorised env with N spawned workers, counted as env steps summed over workers. Raw and env_1 run
+interleaved for ``--rounds`` rounds (best of each), so both see the same machine load; absolute
+numbers depend on the machine and its load.
 """
 
 import argparse
@@ -24,6 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episodes", default=None, help="episode file (default: 20 generated in the scene)")
     parser.add_argument("--steps", type=int, default=200, help="steps per measurement (per worker for env_N)")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved raw/env rounds; the best counts")
     parser.add_argument("--camera", default="ovon")
     parser.add_argument("--json", action="store_true")
 
@@ -32,44 +34,31 @@ def _random_moves(n: int, seed: int = 0) -> list[int]:
     return [int(a) for a in np.random.default_rng(seed).integers(1, 4, size=n)]  # forward/left/right
 
 
-def bench_raw(scene: str, camera: str, steps: int) -> float:
-    from ovnav.scenes.library import resolve_scene
-    from ovnav.sim.actions import Action
-    from ovnav.sim.camera import profile
-    from ovnav.sim.renderer import CameraRenderer
-    from ovnav.sim.world import World
-    from ovnav.nav.generate import scene_grid
-
-    cam = profile(camera)
-    grid, _ = scene_grid(scene)
-    rows, cols = np.nonzero(grid.largest_component())
-    world = World(resolve_scene(scene), camera=cam)
-    x, y = grid.cell_to_world(int(rows[len(rows) // 2]), int(cols[len(cols) // 2]))
-    world.reset(x, y, 0.0)
-    with CameraRenderer(world.model, world.camera_name, cam.width_px, cam.height_px, world.labels,
-                        depth=False, segmentation=True) as renderer:
-        renderer.render(world.data)
-        start = time.perf_counter()
-        for a in _random_moves(steps):
-            world.execute(Action(a))
-            renderer.render(world.data)
-        return steps / (time.perf_counter() - start)
-
-
-def bench_env(config, embeddings, steps: int) -> float:
+def bench_single(config, embeddings, steps: int, rounds: int) -> tuple[float, float]:
+    """Best-of-``rounds`` (raw, env) steps/s, interleaved, on the same world and renderer."""
     from ovnav.nav.env import ObjectNavEnv
+    from ovnav.sim.actions import Action
 
     env = ObjectNavEnv(config, goal_embeddings=embeddings)
+    best_raw = best_env = 0.0
     try:
-        env.reset(seed=0)
-        start = time.perf_counter()
-        for a in _random_moves(steps):
-            _, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
-                env.reset()
-        return steps / (time.perf_counter() - start)
+        for r in range(rounds):
+            env.reset(seed=r)
+            start = time.perf_counter()
+            for a in _random_moves(steps, seed=r):
+                env.world.execute(Action(a))
+                env.renderer.render(env.world.data)
+            best_raw = max(best_raw, steps / (time.perf_counter() - start))
+            env.reset(seed=r)
+            start = time.perf_counter()
+            for a in _random_moves(steps, seed=r):
+                _, _, terminated, truncated, _ = env.step(a)
+                if terminated or truncated:
+                    env.reset()
+            best_env = max(best_env, steps / (time.perf_counter() - start))
     finally:
         env.close()
+    return best_raw, best_env
 
 
 def bench_vector(config, embeddings, steps: int, workers: int) -> float:
@@ -96,13 +85,13 @@ def run(args: argparse.Namespace) -> int:
             path = str(episode_io.save(Path(tmp) / "bench.json", episodes, "train"))
         config = EnvConfig(episodes=path, camera=args.camera, max_steps=10**9)
         embeddings = embed_goal_texts([e.goal_text for e in episode_io.load(path)], config.text_encoder)
-        raw = bench_raw(args.scene, args.camera, args.steps)
-        env_1 = bench_env(config, embeddings, args.steps)
+        raw, env_1 = bench_single(config, embeddings, args.steps, args.rounds)
         env_n = bench_vector(config, embeddings, args.steps, args.workers)
     result = {
         "scene": args.scene,
         "camera": args.camera,
         "steps": args.steps,
+        "rounds": args.rounds,
         "workers": args.workers,
         "raw_steps_per_s": raw,
         "env_1_steps_per_s": env_1,

@@ -244,6 +244,16 @@ class ObjectNavEnv(gym.Env):
     def render(self):
         return self._last_rgb
 
+    @property
+    def world(self):
+        """The current scene's ``World`` (after ``reset``)."""
+        return self._scene.world
+
+    @property
+    def renderer(self):
+        """The current scene's ``CameraRenderer`` (RGB + segmentation passes)."""
+        return self._scene.renderer
+
     def close(self):
         self._close_scene()
 
