@@ -41,7 +41,7 @@ def test_dagger_on_objectnav_lowers_imitation_loss(tmp_path, episodes_file):
     agent = OVSegDTAgent("cpu-small")
     env_config = env_config_for(episodes_file, "ovon", (64, 112), "expert", agent.policy_config.text_encoder)
     envs = InProcessEnvs(env_config, num_envs=1, seed=0)
-    config = TrainConfig(algo="dagger", num_envs=1, rollout_steps=8, total_steps=8 * 2, ppo_epochs=6,
+    config = TrainConfig(algo="dagger", num_envs=1, rollout_steps=8, total_steps=8, ppo_epochs=6,
                          num_minibatches=1, lr=1e-3, lr_schedule="constant", entropy_coef=0.0, checkpoint_every=2)
     trainer = Trainer(config, agent, envs, tmp_path, SOLO, progress=False,
                       policy_metadata={"data": str(episodes_file)})
@@ -62,13 +62,13 @@ def test_dagger_on_objectnav_lowers_imitation_loss(tmp_path, episodes_file):
         before = imitation_loss()
         trainer._after_update(trainer._learn(), 1.0)  # 6 epochs on these states and labels
         after = imitation_loss()
-        trainer.train()  # the remaining update, the final checkpoint and the policy export
+        trainer.train()  # nothing left to collect: the final checkpoint and the policy export
     finally:
         envs.close()
     assert after < 0.85 * before, (before, after)
     from ovnav.policy.checkpoint import load_checkpoint
 
     saved = load_checkpoint(tmp_path / "policy")
-    assert saved.metadata["steps"] == 8 * 2 and saved.metadata["algorithm"] == "dagger"
+    assert saved.metadata["steps"] == 8 and saved.metadata["algorithm"] == "dagger"
     for name, value in saved.model.state_dict().items():
         torch.testing.assert_close(value, agent.network.state_dict()[name])

@@ -2,7 +2,8 @@
 
 Started by ``torchrun`` (which sets RANK, WORLD_SIZE, MASTER_ADDR, ...); a plain process is a
 world of one and never touches torch.distributed. gloo on the CPU, nccl with CUDA. Multi-node runs
-need nothing but torchrun's rendezvous flags (``--nnodes``, ``--rdzv-endpoint``, ...).
+need nothing but torchrun's rendezvous flags (``--nnodes``, ``--rdzv-endpoint``, ...) and the run
+directory on a filesystem every node sees (rank 0 writes it; every rank reads it on resume).
 """
 
 import os

@@ -2,7 +2,8 @@
 
     platform train --algo ealm --config cpu-small --envs 4 --steps 200000 --episodes train.json.gz --out runs/ealm
     platform train --out runs/ealm --resume                  # continue exactly where the last checkpoint left off
-    torchrun --nproc-per-node 2 $(which platform) train ...  # DDP: each rank its own envs, rank 0 writes
+    torchrun --nproc-per-node 2 -m ovnav train ...           # DDP: each rank its own envs, rank 0 writes
+                                                             # (or the real script: $(which platform))
 
 The run directory holds ``config.json`` (the resolved config), ``metrics.csv`` and TensorBoard
 events (``tb/``), ``checkpoint.pt`` (every --checkpoint-every updates and at exit, atomic) and, at

@@ -38,7 +38,8 @@ class VectorEnv(Protocol):
     ``reset()`` and ``step()`` return observations as a dict of (N, ...) arrays that includes
     ``teacher_action`` (N,) int: the teacher's label of that state (-1 where there is none).
     ``step`` returns (obs, rewards (N,), dones (N,), infos); a done env has already been reset
-    and its ``infos[i]["episode"]`` holds ``success``, ``spl`` and ``collisions``. Optional
+    and its ``infos[i]["episode"]`` holds ``success``, ``spl`` and ``collisions`` (absent when the
+    episode was cut short without statistics, e.g. a restarted worker: then it is not counted). Optional
     ``get_state()``/``set_state(state)`` make resuming continue the episodes in flight.
     """
 
