@@ -128,8 +128,10 @@ class VectorObjectNavEnv:
         proc, conn = self._procs[i], self._conns[i]
         if conn is not None:
             try:
+                while conn.poll(0.05):  # a reply still in flight (e.g. after Ctrl-C) would block the worker
+                    conn.recv()
                 conn.send(("close", None))
-            except (BrokenPipeError, OSError):
+            except (EOFError, BrokenPipeError, OSError):
                 pass
         if proc is not None:
             proc.join(timeout=5)
