@@ -31,8 +31,8 @@ import numpy as np
 
 from ovnav.nav import metrics
 from ovnav.nav.episodes import Episode, load_with_info
-from ovnav.nav.generate import compile_scene, scene_grid, scene_sha256
-from ovnav.nav.geodesic import DistanceField, GridGraph, cells_of_points, clearance_cost
+from ovnav.nav.generate import compile_scene, planning_graph, scene_grid, scene_sha256
+from ovnav.nav.geodesic import DistanceField, cells_of_points
 from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
 from ovnav.nav.teachers import PrivilegedState, Teacher, build_teacher
 from ovnav.scenes.labels import label_model
@@ -151,8 +151,7 @@ class ObjectNavEnv(gym.Env):
         model, data = compile_scene(name)
         labels = label_model(model, name)
         centres = {inst.name: data.geom_xpos[list(inst.geom_ids), :2].mean(axis=0) for inst in labels.instances}
-        planning = GridGraph(graph.navigable, grid.resolution_m,
-                             clearance_cost(grid.free, grid.resolution_m, grid.robot_radius_m))
+        planning = planning_graph(grid)
         self._scene = _Scene(name, world, renderer, grid, graph, planning, centres)
         return self._scene
 

@@ -32,7 +32,7 @@ from scipy import ndimage
 from ovnav.errors import UserError
 from ovnav.paths import SCENES_DIR
 from ovnav.nav.episodes import SPLITS, Episode, GoalSet
-from ovnav.nav.geodesic import GridGraph, cells_of_points
+from ovnav.nav.geodesic import GridGraph, cells_of_points, clearance_cost
 from ovnav.nav.viewpoints import ViewpointConfig, instance_viewpoints
 from ovnav.scenes import vocabulary
 from ovnav.scenes.labels import label_model
@@ -87,6 +87,12 @@ def scene_grid(scene: str) -> tuple[OccupancyGrid, GridGraph]:
     model, _ = compile_scene(scene)
     grid = occupancy_grid(model)
     return grid, GridGraph(roomy_navigable(grid), grid.resolution_m)
+
+
+def planning_graph(grid: OccupancyGrid) -> GridGraph:
+    """The graph teachers plan on: the roomy cells with clearance costs (``geodesic.clearance_cost``)."""
+    return GridGraph(roomy_navigable(grid), grid.resolution_m,
+                     clearance_cost(grid.free, grid.resolution_m, grid.robot_radius_m))
 
 
 def scene_sha256(scene: str) -> str:
