@@ -113,7 +113,8 @@ def _rank_main(rank: int, world: int, port: int, out_dir: str) -> None:
                       LOCAL_RANK=str(rank))
     torch.set_num_threads(1)
     ctx = D.init_distributed("cpu")
-    config = _config(algo="ealm", total_steps=2 * 4 * 16 * 2)
+    # dagrl: a DAgger update, then a critic-only update (the actor gets zero gradients, not none)
+    config = _config(algo="dagrl", total_steps=2 * 4 * 16 * 2, dagrl_switch_steps=1, dagrl_critic_warmup_updates=1)
     trainer = _trainer(Path(out_dir), config, ctx=ctx)
     trainer.train()
     torch.save(_params(trainer), Path(out_dir) / f"params{rank}.pt")
@@ -129,4 +130,5 @@ def test_two_gloo_ranks_keep_identical_parameters(tmp_path):
     torch.testing.assert_close(p0, p1, rtol=0, atol=0)
     initial = _params(_trainer(tmp_path / "fresh", _config()))
     assert not torch.equal(p0, initial)
+    assert read_metrics(tmp_path)["critic_only"] == [0.0, 1.0]
     assert ckpt.read_checkpoint(tmp_path / "checkpoint.pt")["counters"]["world_size"] == 2

@@ -84,8 +84,8 @@ def update_policy(
             labelled = teacher >= 0
             dagger_i = losses.dagger_loss(logits, teacher.clamp(min=0)) * labelled
             value_l = losses.value_loss(values, mb.old_values[v], mb.returns[v], config.value_clip).mean()
-            if mix.critic_only:
-                action_loss = torch.zeros(())
+            if mix.critic_only:  # zero, but still a function of the actor (DDP expects every gradient)
+                action_loss = 0.0 * logits.sum()
                 entropy_term = torch.zeros(())
             else:
                 action_loss = (mix.ppo * ppo_i + mix.dagger * dagger_i).mean()
