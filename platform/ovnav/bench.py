@@ -7,7 +7,7 @@
 import argparse
 import importlib
 
-from ovnav.cli import _help_of
+from ovnav.cli import HelpFormatter, _help_of
 
 BENCHMARKS: dict[str, str] = {
     "render": "ovnav.sim.bench_render",
@@ -23,7 +23,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = "benchmarks:\n" + "\n".join(
         f"  {name:<8} {_help_of(module)}" for name, module in BENCHMARKS.items()
     )
-    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("benchmark", choices=sorted(BENCHMARKS), help="which benchmark to run")
     parser.add_argument("options", nargs=argparse.REMAINDER, help="the benchmark's own options (see NAME --help)")
 
@@ -33,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     parser = argparse.ArgumentParser(
         prog=f"platform bench {args.benchmark}",
         description=module.__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     module.add_arguments(parser)
     return int(module.run(parser.parse_args(args.options)) or 0)

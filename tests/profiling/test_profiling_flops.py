@@ -42,7 +42,7 @@ def test_heads_flops_and_kernel_count():
 
 def test_profile_command_writes_a_valid_report(tmp_path):
     cmd = [sys.executable, "-m", "ovnav", "profile", "--policy", "tiny", "--repeats", "3", "--warmup", "1",
-           "--threads", "1", "--target", "orin-nano-8gb", "--out", str(tmp_path)]
+           "--threads", "1", "--target", "orin-nano-8gb", "--cache", "kv", "--out", str(tmp_path)]
     subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=240)
     report = json.loads((tmp_path / "report.json").read_text())
     assert set(report["latency_ms"]["components"]) == {"segmenter", "image_encoder", "mask_encoder", "fusion", "transformer", "heads"}
@@ -50,6 +50,25 @@ def test_profile_command_writes_a_valid_report(tmp_path):
     assert report["onnx"]["max_abs_diff"] <= 1e-4
     proj = report["projection"]["orin-nano-8gb"]
     assert proj["fits"] and proj["total_ms"] > 0 and "projection" in proj["kind"]
-    assert report["memory"]["kv_cache_bytes"] == 2 * 2 * 100 * 32 * 4  # layers x (k, v) x window x d_model x fp32
+    assert report["memory"]["cache_bytes"] == 2 * 2 * 100 * 32 * 4  # layers x (k, v) x window x d_model x fp32
     assert (tmp_path / "report.md").read_text().startswith("# Policy step profile")
     assert (tmp_path / "latency_breakdown.png").stat().st_size > 1000
+
+
+def test_window_cache_step_matches_the_policy_runner():
+    from ovnav.policy.inference import PolicyRunner
+    from ovnav.profiling.step_model import StepModel, load_image_encoder
+    from ovnav.profiling.profiler import synthetic_inputs
+
+    policy = build_policy("tiny").eval()
+    encoder, _ = load_image_encoder(policy.cfg.image_encoder, None)
+    step = StepModel(policy, encoder, "gt", None, "cpu", torch.float32, "window")
+    runner = PolicyRunner(policy, 1)
+    x = synthetic_inputs("ovon", policy.cfg.text_dim)
+    for _ in range(3):
+        mask = step.mask_tensor(step.goal_mask(x))
+        features = step.image_features(x)
+        ours = step.transformer(step.token(features, x.text_embedding, step.mask_feature(mask)))
+        step.step_index += 1
+        theirs, _ = runner.act(features, x.text_embedding, torch.zeros(1, dtype=torch.long), mask)
+        assert torch.allclose(ours, theirs, atol=1e-5)

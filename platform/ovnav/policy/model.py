@@ -141,6 +141,11 @@ class OVSegDT(nn.Module):
         Returns logits (N, A), values (N,), tokens, token_positions, valid.
         """
         x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
+        return self.step_token(x, positions, tokens, token_positions, valid)
+
+    def step_token(self, x: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
+                   token_positions: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """The transformer and heads part of ``step`` for an already fused token x (N, C)."""
         positions = positions.long()
         window = tokens.shape[1]
         slot = torch.nn.functional.one_hot(positions % window, window)  # (N, W)

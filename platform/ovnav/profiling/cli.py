@@ -28,6 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=100, help="timed calls per component after warm-up")
     parser.add_argument("--warmup", type=int, default=10, help="untimed calls before timing")
     parser.add_argument("--image-weights", default=None, help="local SigLIP weights (file or dir); random weights without")
+    parser.add_argument("--cache", choices=("window", "kv"), default="window",
+                        help="policy cache: window (deployed default, exact) or kv (per-layer KV cache)")
     parser.add_argument("--no-onnx", action="store_true", help="skip the ONNX export, parity check and onnxruntime timing")
     parser.add_argument("--out", default=None, help="output directory (required unless compare)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -52,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     req = ProfileRequest(
         policy=args.policy, seg=args.seg, device=args.device, dtype=args.dtype, threads=args.threads,
         targets=tuple(args.target or devices.TARGETS), camera=args.camera, repeats=args.repeats,
-        warmup=args.warmup, image_weights=args.image_weights, onnx=not args.no_onnx,
+        warmup=args.warmup, image_weights=args.image_weights, onnx=not args.no_onnx, cache=args.cache,
     )
     result, samples = profile_policy(req)
     paths = report.write(result, args.out, samples)

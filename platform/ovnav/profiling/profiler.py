@@ -35,6 +35,7 @@ class ProfileRequest:
     warmup: int = 10
     image_weights: str | None = None
     onnx: bool = True
+    cache: str = "window"
 
 
 def synthetic_inputs(camera: str, text_dim: int, seed: int = 0) -> StepInputs:
@@ -103,7 +104,7 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
     torch.manual_seed(0)
     policy, policy_source = load_policy(req.policy)
     encoder, encoder_weights = load_image_encoder(policy.cfg.image_encoder, req.image_weights)
-    step = StepModel(policy, encoder, req.seg, _segmenter(req.seg), req.device, DTYPES[req.dtype])
+    step = StepModel(policy, encoder, req.seg, _segmenter(req.seg), req.device, DTYPES[req.dtype], req.cache)
     x = synthetic_inputs(req.camera, policy.cfg.text_dim)
     text = x.text_embedding.to(req.device)
     if req.device.startswith("cuda"):
@@ -114,7 +115,7 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
     features = step.image_features(x)
     mask_feature = step.mask_feature(mask)
     token = step.token(features, text, mask_feature)
-    hidden = step.transformer(token)
+    hidden = torch.zeros(1, policy.cfg.d_model, device=req.device)
     components = {
         "segmenter": (lambda: step.goal_mask(x), getattr(step.segmenter, "network", None)),
         "image_encoder": (lambda: step.image_features(x), encoder.network),
@@ -125,8 +126,11 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
     }
     latency, flops, costs = {}, {}, {}
     element = _element_bytes(req.dtype)
-    window_kv = memory.kv_cache_bytes(len(policy.transformer.layers), policy.transformer.n_heads,
-                                      policy.transformer.head_dim, policy.cfg.context, 1, DTYPES[req.dtype])
+    if req.cache == "kv":
+        cache_bytes = memory.kv_cache_bytes(len(policy.transformer.layers), policy.transformer.n_heads,
+                                            policy.transformer.head_dim, policy.cfg.context, 1, DTYPES[req.dtype])
+    else:
+        cache_bytes = sum(t.numel() * t.element_size() for t in step.cache)
     peak_activation = 0
     for name, (fn, module) in components.items():
         stats, _ = measure(fn, repeats=req.repeats, warmup=req.warmup, device=req.device)
@@ -137,7 +141,7 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
             weights = sum(p.numel() for m in (policy.actor, policy.critic) for p in m.parameters()) * element
         acts = activation_bytes(module, fn) if module is not None else 0
         peak_activation = max(peak_activation, acts)
-        costs[name] = roofline.ComponentCost(name, flops[name], weights + 2 * acts + (window_kv if name == "transformer" else 0),
+        costs[name] = roofline.ComponentCost(name, flops[name], weights + 2 * acts + (cache_bytes if name == "transformer" else 0),
                                              count_kernels(fn))
     step_stats, samples = measure(lambda: step.step(x), repeats=req.repeats, warmup=req.warmup, device=req.device)
     flops["step"] = sum(flops.values())
@@ -147,7 +151,8 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
         parameters += memory.tensor_bytes(step.segmenter.network)
     mem = {
         "parameters_bytes": parameters,
-        "kv_cache_bytes": window_kv,
+        "cache_bytes": cache_bytes,
+        "cache_mode": req.cache,
         "activation_bytes": peak_activation,
         "peak_rss_bytes": memory.peak_rss_bytes(),
     }
@@ -159,7 +164,7 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
         t = devices.target(name)
         per = {c: {"ms": roofline.projected_ms(cost, t, req.dtype), "bound": roofline.bound(cost, t, req.dtype),
                    "kernels": cost.kernels} for c, cost in costs.items()}
-        need = parameters + window_kv + peak_activation
+        need = parameters + cache_bytes + peak_activation
         projection[name] = {
             "kind": "projection (roofline from counted FLOPs and bytes), not a measurement",
             "target": t.as_dict(),
@@ -175,7 +180,7 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
         "config": {
             "policy": req.policy, "policy_source": policy_source, "image_encoder": policy.cfg.image_encoder,
             "image_encoder_weights": encoder_weights, "seg": req.seg, "device": req.device, "dtype": req.dtype,
-            "threads": torch.get_num_threads(), "camera": req.camera, "repeats": req.repeats, "warmup": req.warmup,
+            "threads": torch.get_num_threads(), "cache": req.cache, "camera": req.camera, "repeats": req.repeats, "warmup": req.warmup,
             "inputs": "synthetic frame at the camera resolution, goal 'chair' covering a rectangle; batch 1",
         },
         "latency_ms": {"step": step_stats.as_dict(), "components": latency},

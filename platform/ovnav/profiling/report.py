@@ -169,7 +169,7 @@ def compare(a: dict, b: dict) -> str:
     for name in a["latency_ms"]["components"]:
         if name in b["latency_ms"]["components"]:
             rows.append((name, a["latency_ms"]["components"][name]["mean_ms"], b["latency_ms"]["components"][name]["mean_ms"], "ms"))
-    for key in ("parameters_bytes", "kv_cache_bytes", "peak_rss_bytes", "max_allocated_bytes"):
+    for key in ("parameters_bytes", "cache_bytes", "peak_rss_bytes", "max_allocated_bytes"):
         if a["memory"].get(key) is not None and b["memory"].get(key) is not None:
             rows.append((key[:-6].replace("_", " "), a["memory"][key] / 2**20, b["memory"][key] / 2**20, "MiB"))
     lines = [f"{'':<22} {'A':>10} {'B':>10} {'B/A':>7}", f"{'-' * 22} {'-' * 10} {'-' * 10} {'-' * 7}"]

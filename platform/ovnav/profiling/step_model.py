@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from ovnav.errors import UserError
+from ovnav.policy.inference import CACHE_MODES
 from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder, encoder_spec
 from ovnav.policy.model import OVSegDT, build_policy
 from ovnav.scenes.vocabulary import by_key, category_id
@@ -68,6 +69,8 @@ class StepModel:
     segmenter: object | None
     device: str
     dtype: torch.dtype
+    cache_mode: str = "window"
+    """``window`` (the deployed default: token ring buffer, exact) or ``kv`` (per-layer KV cache)."""
     cache: list = field(default_factory=list)
     step_index: int = 0
 
@@ -76,7 +79,13 @@ class StepModel:
             raise UserError(f"unknown segmentation source {self.seg!r}; choose one of: {', '.join(SEGMENTATION_SOURCES)}")
         self.policy = self.policy.to(self.device).eval()
         self.encoder.network.to(self.device)
-        self.cache = list(self.policy.empty_kv_cache(1, self.device))
+        if self.cache_mode not in CACHE_MODES:
+            raise UserError(f"unknown cache mode {self.cache_mode!r}; choose one of: {', '.join(CACHE_MODES)}")
+        self._empty_cache()
+
+    def _empty_cache(self) -> None:
+        empty = self.policy.empty_window if self.cache_mode == "window" else self.policy.empty_kv_cache
+        self.cache = list(empty(1, self.device))
 
     def _autocast(self):
         kind = "cuda" if self.device.startswith("cuda") else "cpu"
@@ -114,12 +123,19 @@ class StepModel:
 
     @torch.no_grad()
     def transformer(self, token: torch.Tensor) -> torch.Tensor:
-        """One transformer step against this robot's KV cache (a full window costs as much as a
-        sliding one, so timings do not depend on the step index)."""
+        """One transformer step against this robot's cache; returns the action logits (1, A).
+
+        ``kv``: one query per layer against the KV cache, then the heads. ``window``: the step graph
+        over the token window (``OVSegDT.step_token``), whose last layer computes only the new query;
+        the heads are fused into it. A full window costs as much as a sliding one, so timings do not
+        depend on the step index."""
         positions = torch.tensor([self.step_index], device=self.device)
         with self._autocast():
+            if self.cache_mode == "window":
+                logits, _, *self.cache = self.policy.step_token(token, positions, *self.cache)
+                return logits
             hidden, *self.cache = self.policy.transformer.step(token, positions, *self.cache)
-        return hidden.float()
+            return self.policy.actor(hidden)
 
     @torch.no_grad()
     def heads(self, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -130,10 +146,9 @@ class StepModel:
         """The whole step: frame and goal in, action out."""
         mask = self.mask_tensor(self.goal_mask(x))
         features = self.image_features(x)
-        hidden = self.transformer(self.token(features, x.text_embedding.to(self.device), self.mask_feature(mask)))
-        logits, _ = self.heads(hidden)
+        logits = self.transformer(self.token(features, x.text_embedding.to(self.device), self.mask_feature(mask)))
         self.step_index += 1
         if self.step_index == self.policy.cfg.max_positions:
             self.step_index = 0
-            self.cache = list(self.policy.empty_kv_cache(1, self.device))
+            self._empty_cache()
         return int(logits.argmax(-1)[0])
