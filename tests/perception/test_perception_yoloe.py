@@ -128,3 +128,12 @@ def test_missing_weights_and_missing_ultralytics_are_user_errors(tmp_path, monke
 def test_unknown_segmenter_name_lists_the_choices():
     with pytest.raises(UserError, match="choose one of: gt, yoloe, embedded"):
         build_segmenter("sam")
+
+
+def test_calibrate_cli_reports_missing_weights_as_an_error(tmp_path, capsys):
+    from ovnav.cli import main
+
+    status = main(["calibrate", "--segmenter", "yoloe", "--segmenter-weights", str(tmp_path / "none.pt"),
+                   "--scenes", "studio"])
+    assert status == 2
+    assert "no YOLOE weights" in capsys.readouterr().err

@@ -5,8 +5,8 @@
 ``segment_ms``: one ``segment(rgb, goal)`` call on a camera frame of the profile's full resolution
 (resize to the segmenter's input, network, resize back, threshold), the segmenter's network run at
 ``--input-px`` square (embedded; YOLOE always runs at 224). ``network_ms``: the forward pass alone.
-``sim_step_ms``: the raw simulator step of ``platform bench env`` (``World.execute`` of a random move
-and one RGB + segmentation render) on the same machine in the same run. ``seg_share`` =
+``sim_step_ms``: the raw simulator step (``World.execute`` of a random move and one RGB +
+segmentation render at the profile's resolution, as the env does) on the same machine in the same run. ``seg_share`` =
 segment / (sim step + segment): the fraction of a predicted-mask navigation step (policy excluded)
 spent segmenting. Medians of ``--repeats`` calls after ``--warmup``; absolute numbers depend on the
 machine and its load, the share much less.
@@ -47,7 +47,6 @@ def _median_ms(call, repeats: int, warmup: int) -> float:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ovnav.nav.bench_env import bench_raw
     from ovnav.perception.dataset import SceneViewRenderer
     from ovnav.perception.segmenter import build_segmenter
     from ovnav.scenes.library import resolve_scene
@@ -70,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
             network_ms = _median_ms(lambda: model(image, text), args.repeats, args.warmup)
     segmenter.segment(rgb, "sofa", ids)
     segment_ms = _median_ms(lambda: segmenter.segment(rgb, "sofa", ids), args.repeats, args.warmup)
-    sim_step_ms = 1000.0 / bench_raw(args.scene, args.camera, max(10, args.repeats))
+    sim_step_ms = _sim_step_ms(resolve_scene(args.scene), camera, (x, y), max(10, args.repeats))
     result = {
         "segmenter": args.segmenter, "input_px": args.input_px if args.segmenter == "embedded" else 224,
         "frame": f"{rgb.shape[1]}x{rgb.shape[0]}", "threads": torch.get_num_threads(),
@@ -83,3 +82,22 @@ def run(args: argparse.Namespace) -> int:
             + f"; sim step {sim_step_ms:.1f} ms; segmenter share of the step {result['seg_share']:.0%}")
     emit(result, args.json, text)
     return 0
+
+
+def _sim_step_ms(scene_path, camera, start_xy_m: tuple[float, float], steps: int) -> float:
+    """Mean ms of ``World.execute`` (random forward / turn) + one RGB and segmentation render."""
+    from ovnav.sim.actions import Action
+    from ovnav.sim.renderer import CameraRenderer
+    from ovnav.sim.world import World
+
+    world = World(scene_path, camera=camera)
+    world.reset(start_xy_m[0], start_xy_m[1], 0.0)
+    moves = np.random.default_rng(0).integers(1, 4, size=steps)
+    with CameraRenderer(world.model, world.camera_name, camera.width_px, camera.height_px, world.labels,
+                        depth=False) as renderer:
+        renderer.render(world.data)
+        start = time.perf_counter()
+        for move in moves:
+            world.execute(Action(int(move)))
+            renderer.render(world.data)
+        return (time.perf_counter() - start) / steps * 1000

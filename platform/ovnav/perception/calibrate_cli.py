@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("--episodes", type=Path, help="calibration episode file (not the evaluation split)")
     source.add_argument("--scenes", nargs="+", help="calibrate on random views of these scenes instead")
-    parser.add_argument("--n", type=int, default=60, help="episodes to use from --episodes")
+    parser.add_argument("--n", type=int, default=60, help="episodes to use from --episodes (evenly spaced)")
     parser.add_argument("--frames-per-scene", type=int, default=120, help="views per scene with --scenes")
     parser.add_argument("--camera", default="ovon", help="camera profile of the rendered views")
     parser.add_argument("--lighting-seed", type=int, default=None,
@@ -55,7 +55,7 @@ def _episode_views(episodes, camera, n: int):
     from ovnav.scenes.library import resolve_scene
 
     by_scene: dict[str, list] = {}
-    for episode in episodes[:n]:
+    for episode in episodes[:: max(1, len(episodes) // n)][:n]:  # spread over the file's scenes and goals
         by_scene.setdefault(episode.scene, []).append(episode)
     for scene, group in by_scene.items():
         with SceneViewRenderer(resolve_scene(scene), profiles=(camera,), long_side_px=None) as views:
