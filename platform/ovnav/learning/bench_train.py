@@ -67,20 +67,22 @@ def run(args: argparse.Namespace) -> int:
             ctx = D.DistContext(rank=0, world_size=1, local_rank=0, device=torch.device("cpu"))
             marks: dict[str, float] = {}
 
-            def after_warmup(info: dict) -> None:  # time from the end of the first (warm-up) update
+            def mark(info: dict) -> None:  # time from the end of the warm-up update to the end of the last
                 if info["update"] == 1:
                     trainer.timings = dict.fromkeys(trainer.timings, 0.0)
                     marks["start"] = time.perf_counter()
+                marks["end"] = time.perf_counter()
+                marks["timings"] = dict(trainer.timings)
 
-            trainer = Trainer(config, agent, envs, tmp / "run", ctx, progress=False, on_update=after_warmup)
+            trainer = Trainer(config, agent, envs, tmp / "run", ctx, progress=False, on_update=mark)
             trainer.train()
-            wall_s = time.perf_counter() - marks["start"]
+            wall_s = marks["end"] - marks["start"]
         finally:
             envs.close()
     timed_steps = args.updates * steps_per_update
     train_sps = timed_steps / wall_s
     raw_sps = n_raw / raw_s
-    shares = {k.replace("_s", "_share"): v / wall_s for k, v in trainer.timings.items()}
+    shares = {k.replace("_s", "_share"): v / wall_s for k, v in marks["timings"].items()}
     report = {
         "config": args.config, "envs": args.envs, "rollout_steps": args.rollout_steps, "updates": args.updates,
         "image_size": args.image_size, "torch_threads": torch.get_num_threads(),
