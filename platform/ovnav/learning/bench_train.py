@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             config = TrainConfig(algo="ealm", num_envs=args.envs, rollout_steps=args.rollout_steps,
                                  total_steps=steps_per_update * (args.updates + 1), checkpoint_every=10**6)
             ctx = D.DistContext(rank=0, world_size=1, local_rank=0, device=torch.device("cpu"))
-            marks: dict[str, float] = {}
+            marks: dict = {}
 
             def mark(info: dict) -> None:  # time from the end of the warm-up update to the end of the last
                 if info["update"] == 1:
