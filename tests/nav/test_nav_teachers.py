@@ -33,14 +33,18 @@ def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings):
                        episodes=[far], goal_embeddings=embeddings)
     try:
         obs, info = env.reset(seed=0)
-        actions = []
+        assert far.geodesic_distance_m > env.teacher.config.beeline_m  # it has to explore first
+        actions, modes = [], []
         while True:
             actions.append(info["teacher_action"])
+            modes.append(env.teacher.mode)
             obs, _, terminated, truncated, info = env.step(actions[-1])
             if terminated or truncated:
                 break
         assert info["success"] and info["collisions"] == 0
         assert actions[-1] == Action.STOP and info["spl"] > 0.5
+        assert modes[0] == "explore" and modes[-1] == "goal"
+        assert env.teacher.explored.sum() > 0
     finally:
         env.close()
 
