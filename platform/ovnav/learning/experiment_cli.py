@@ -150,7 +150,9 @@ def write_table(results: dict, path: Path) -> None:
             lines.append(f"| {algo} | {split} | " + " | ".join(cells) + " |")
     lines += ["", "## One-sided unpaired t-tests (H1: A better than B)", "", "| pair | split | metric | p |",
               "|---|---|---|---|"]
-    lines += [f"| {r['pair']} | {r['split']} | {r['metric']} | {r['p_value']:.4g} |" for r in results["t_tests"]]
+    lines += [f"| {r['pair']} | {r['split']} | {r['metric']} | "
+              + ("n/a (no variance)" if np.isnan(r["p_value"]) else f"{r['p_value']:.4g}") + " |"
+              for r in results["t_tests"]]
     if results.get("ablation"):
         lines += ["", f"## Observation ablation (EALM, {results['ablation_split']})", "",
                   "| observation | SR | SPL | collisions |", "|---|---|---|---|"]
