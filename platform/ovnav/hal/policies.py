@@ -60,8 +60,8 @@ class ExpertPolicy:
     def reset(self, goal_text: str) -> None:
         from ovnav.hal.sim_robot import scene_goals
         from ovnav.nav.episodes import Episode
-        from ovnav.nav.generate import compile_scene
-        from ovnav.nav.geodesic import DistanceField, GridGraph, cells_of_points, clearance_cost
+        from ovnav.nav.generate import compile_scene, planning_graph
+        from ovnav.nav.geodesic import DistanceField, cells_of_points
         from ovnav.nav.teachers import PrivilegedState
         from ovnav.scenes.labels import label_model
         from ovnav.scenes.vocabulary import resolve
@@ -76,8 +76,7 @@ class ExpertPolicy:
         goal_set = self._task.goal_sets[category.name]
         grid, graph = self._task.grid, self._task.graph
         if self._planning_graph is None:
-            self._planning_graph = GridGraph(grid.navigable, grid.resolution_m,
-                                             clearance_cost(grid.free, grid.resolution_m, grid.robot_radius_m))
+            self._planning_graph = planning_graph(grid)
         cells = cells_of_points(grid, goal_set.all_viewpoints_xy_m())
         field = DistanceField(grid, graph.distance_field(cells))
         pose = tuple(float(v) for v in self.robot.world.pose())
