@@ -17,6 +17,7 @@ from ovnav.nav import episodes as episode_io
 from ovnav.nav.env import EnvConfig
 from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
+from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,6 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pictures-dir", default=None, help="where the pictures go")
     parser.add_argument("--max-steps", type=int, default=500)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_segmenter_arguments(parser)
 
 
 def table(summary: dict) -> str:
@@ -55,14 +57,20 @@ def run(args: argparse.Namespace) -> int:
                        text_encoder=args.text_encoder)
     with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
               unit="ep") as bar:
-        result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update)
+        result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
+                          wrap=lambda env: wrap_from_args(env, args))
     summary = summarise(result.results)
     print(table(summary))
+    if result.seg_metrics is not None:
+        summary["segmentation"] = result.seg_metrics.summary()
+        seg = summary["segmentation"]
+        print(f"\nsegmenter {args.segmenter}: FPR {seg['fpr']:.3f}  FNR {seg['fnr']:.3f}  mIoU {seg['mean_iou']:.3f}")
     if args.json_out:
         out = Path(args.json_out)
         pictures_dir = Path(args.pictures_dir) if args.pictures_dir else out.with_name(out.stem + "_topdown")
         written = save_pictures(result, episodes, pictures_dir) if args.pictures else []
         doc = {"policy": args.policy, "episodes_file": args.episodes, "camera": args.camera,
+               "segmenter": args.segmenter or "gt", "lighting_seed": args.lighting_seed,
                "summary": summary, "pictures": [str(p) for p in written],
                "episodes": [r.to_dict() for r in result.results]}
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -41,7 +41,7 @@ class TeacherPolicy:
         self._fresh = True
 
     def act(self, obs: dict[str, Any], env: ObjectNavEnv) -> int:
-        state = env.privileged_state()
+        state = env.unwrapped.privileged_state()
         if self._fresh:
             self.teacher.reset(state)
             self._fresh = False
@@ -69,6 +69,8 @@ class EvalRun:
     results: list[EpisodeResult] = field(default_factory=list)
     trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
     """episode id -> {"scene", "path_xy_m" (N, 2), "final_pose"} for the pictured episodes (seed 0)."""
+    seg_metrics: Any = None
+    """Per-frame segmentation metrics (``ovnav.perception.metrics``) when masks were predicted."""
 
 
 def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, index: int) -> EpisodeResult:
@@ -87,8 +89,12 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
 
 
 def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds: list[int],
-             pictures: int = 0, progress: Callable[[], None] | None = None) -> EvalRun:
-    """Run every episode once per seed; keep the trajectories of the first ``pictures`` episodes."""
+             pictures: int = 0, progress: Callable[[], None] | None = None,
+             wrap: Callable[[ObjectNavEnv], Any] | None = None) -> EvalRun:
+    """Run every episode once per seed; keep the trajectories of the first ``pictures`` episodes.
+
+    ``wrap`` turns the env into the one the policy sees (e.g. predicted goal masks,
+    ``ovnav.perception.predicted_masks.wrap_env``); a wrapper's ``seg_metrics`` end up in the run."""
     ordered = sorted(episodes, key=lambda e: e.scene)
     run = EvalRun()
     pictured = {e.episode_id for e in episodes[:pictures]}
@@ -96,7 +102,8 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     trained_with = getattr(getattr(first, "config", None), "text_encoder", None)
     if trained_with and trained_with != config.text_encoder:
         config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects
-    env = ObjectNavEnv(config, episodes=ordered)
+    base = ObjectNavEnv(config, episodes=ordered)
+    env = wrap(base) if wrap is not None else base
     try:
         for seed in seeds:
             policy = first if seed == seeds[0] else load_policy(policy_spec, seed)
@@ -105,13 +112,14 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
                 if seed == seeds[0] and episode.episode_id in pictured:
                     run.trajectories[episode.episode_id] = {
                         "scene": episode.scene,
-                        "path_xy_m": np.array(env.trajectory_xy_m),
-                        "final_pose": env.privileged_state().pose,
+                        "path_xy_m": np.array(base.trajectory_xy_m),
+                        "final_pose": base.privileged_state().pose,
                     }
                 if progress is not None:
                     progress()
     finally:
         env.close()
+    run.seg_metrics = getattr(env, "seg_metrics", None)
     return run
 
 
