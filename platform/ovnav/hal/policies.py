@@ -142,9 +142,10 @@ def resolve_policy_path(name: str) -> Path:
     shipped = POLICIES_DIR / name
     if shipped.is_dir():
         return shipped
-    available = sorted(p.name for p in POLICIES_DIR.iterdir() if p.is_dir()) if POLICIES_DIR.is_dir() else []
+    available = sorted(p.parent.name for p in POLICIES_DIR.glob("*/model.safetensors")) if POLICIES_DIR.is_dir() else []
     raise UserError(f"--policy {name!r}: no such directory and no shipped policy of that name "
-                    f"(shipped: {', '.join(available) or 'none'}); use --policy expert in sim")
+                    f"(shipped: {', '.join(available) or 'none yet'}); pass a 'platform train' run's policy/ "
+                    "directory, or --policy expert in sim")
 
 
 def build_policy(name: str | None, robot, seed: int = 0) -> NavPolicy:
