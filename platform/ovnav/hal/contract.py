@@ -14,7 +14,7 @@ import importlib
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 
@@ -87,7 +87,12 @@ class StaleSensor(TimeoutError):
     """``read_latest`` found no frame younger than ``max_age_s``."""
 
 
-class Camera(ABC):
+FrameT = TypeVar("FrameT")
+
+
+class Sensor(ABC, Generic[FrameT]):
+    """A streaming sensor: frames arrive in the background; ``read`` waits, ``read_latest`` does not."""
+
     @property
     @abstractmethod
     def last_received_s(self) -> float | None:
@@ -100,33 +105,20 @@ class Camera(ABC):
     def disconnect(self) -> None: ...
 
     @abstractmethod
-    def read(self, timeout_s: float = 1.0) -> CameraFrame:
-        """Block until the next frame."""
+    def read(self, timeout_s: float = 1.0) -> FrameT:
+        """Block until the next (complete) frame."""
 
     @abstractmethod
-    def read_latest(self, max_age_s: float) -> CameraFrame:
+    def read_latest(self, max_age_s: float) -> FrameT:
         """The newest frame without waiting; ``StaleSensor`` if it is older than ``max_age_s``."""
 
 
-class LidarSource(ABC):
-    @property
-    @abstractmethod
-    def last_received_s(self) -> float | None:
-        """``time.monotonic()`` of the newest frame's arrival, None before the first."""
+class Camera(Sensor[CameraFrame]):
+    """An RGB(-D) camera (the ZED X on the robot)."""
 
-    @abstractmethod
-    def connect(self) -> None: ...
 
-    @abstractmethod
-    def disconnect(self) -> None: ...
-
-    @abstractmethod
-    def read(self, timeout_s: float = 1.0) -> LidarFrame:
-        """Block until the next complete frame."""
-
-    @abstractmethod
-    def read_latest(self, max_age_s: float) -> LidarFrame:
-        """The newest complete frame; ``StaleSensor`` if it is older than ``max_age_s``."""
+class LidarSource(Sensor[LidarFrame]):
+    """A lidar delivering complete frames (the MID-360's 100 ms frames)."""
 
 
 def check_fresh(frame: Any, max_age_s: float, what: str) -> Any:
