@@ -78,8 +78,10 @@ def save_checkpoint(path: str | Path, model: OVSegDT, steps: int = 0, data: str 
     }
     state = {k: v.detach().cpu().contiguous().clone() for k, v in model.state_dict().items()}
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    tmp.chmod(0o755)  # mkdtemp makes it private; a checkpoint is meant to be shared and shipped
     try:
         save_file(state, str(tmp / WEIGHTS_FILE), metadata={"format": "ovnav-policy", "version": str(FORMAT_VERSION)})
+        (tmp / WEIGHTS_FILE).chmod(0o644)
         (tmp / CONFIG_FILE).write_text(model.cfg.to_json() + "\n", encoding="utf-8")
         (tmp / METADATA_FILE).write_text(json.dumps(metadata, indent=2, sort_keys=True) + "\n", encoding="utf-8")
         old = None
