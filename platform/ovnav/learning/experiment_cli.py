@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ovnav.console import emit
 from ovnav.errors import UserError
 from ovnav.learning.config import ALGOS, HelpFormatter
 
@@ -50,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--train-arg", action="append", default=[],
                    help="extra option passed to every 'platform train' (repeat; e.g. --train-arg=--in-process)")
     p.add_argument("--out", type=Path, required=True, help="experiment folder")
+    p.add_argument("--json", action="store_true", help="print results.json instead of the table")
 
 
 def _switch_args(algo: str, steps: int) -> list[str]:
@@ -189,5 +191,5 @@ def run(args: argparse.Namespace) -> int:
                "steps": args.steps, "envs": args.envs, "seeds": args.seeds, "config": args.config}
     (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
     write_table(results, args.out / "table.md")
-    print((args.out / "table.md").read_text(encoding="utf-8"))
+    emit(results, args.json, (args.out / "table.md").read_text(encoding="utf-8"))
     return 0

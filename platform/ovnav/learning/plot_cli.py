@@ -11,6 +11,7 @@ import json
 import math
 from pathlib import Path
 
+from ovnav.console import emit
 from ovnav.errors import UserError
 from ovnav.learning.run_log import METRICS_CSV, read_metrics
 
@@ -31,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("runs", nargs="+", type=Path, help="run directories written by 'platform train'")
     parser.add_argument("--out", type=Path, default=Path("figures"), help="folder for the PNGs")
     parser.add_argument("--smooth", type=int, default=1, help="moving average over this many updates")
+    parser.add_argument("--json", action="store_true", help="print the written figure paths as JSON")
 
 
 def _label(run: Path) -> str:
@@ -95,6 +97,6 @@ def draw(runs: list[Path], out_dir: Path, smooth: int = 1) -> list[Path]:
 def run(args: argparse.Namespace) -> int:
     if args.smooth < 1:
         raise UserError(f"--smooth {args.smooth}: must be at least 1 update")
-    for path in draw(args.runs, args.out, args.smooth):
-        print(path)
+    written = draw(args.runs, args.out, args.smooth)
+    emit({"figures": [str(p) for p in written]}, args.json, "\n".join(str(p) for p in written))
     return 0

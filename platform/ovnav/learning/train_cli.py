@@ -15,6 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ovnav.console import emit
 from ovnav.errors import UserError
 from ovnav.learning.config import (ALGOS, HelpFormatter, TrainConfig, add_config_arguments, config_overrides,
                                    load_config, save_config)
@@ -25,6 +26,7 @@ CONFIG_JSON = "config.json"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = HelpFormatter
     parser.add_argument("--out", required=True, type=Path, help="run directory (created)")
+    parser.add_argument("--json", action="store_true", help="print the final summary as JSON")
     keep = argparse.SUPPRESS  # absent: the saved value on --resume, else the default named in the help
     parser.add_argument("--algo", choices=ALGOS, default=keep, help="training algorithm (default: ealm)")
     parser.add_argument("--config", default=keep, help="policy preset of ovnav.policy.config (default: cpu-small)")
@@ -149,8 +151,10 @@ def run(args: argparse.Namespace) -> int:
             envs.close()
         if ctx.is_main:
             sr = last.get("train/success", float("nan"))
-            sys.stdout.write(f"{args.out}: {trainer.update} updates, {trainer.env_steps} env steps, "
-                             f"train SR {sr:.3f} (last {config.reward_window} episodes)\n")
+            emit({"run_dir": str(args.out), "updates": trainer.update, "env_steps": trainer.env_steps,
+                  "last_update": last}, args.json,
+                 f"{args.out}: {trainer.update} updates, {trainer.env_steps} env steps, "
+                 f"train SR {sr:.3f} (last {config.reward_window} episodes)")
     finally:
         D.shutdown(ctx)
     return 0
