@@ -121,6 +121,29 @@ class Create3State:
     received_s: dict[str, float] = field(default_factory=dict)
     counts: dict[str, int] = field(default_factory=dict)
 
+    def update(self, name: str, msg, now_s: float) -> None:
+        """Fold in one message of topic ``name`` (the DDS mirror types and rclpy's share the fields)."""
+        if name == "odom":
+            p = msg.pose.pose
+            self.pose_xy_yaw = np.array([p.position.x, p.position.y, m.quaternion_to_yaw(p.orientation)])
+            self.velocity_mps_radps = np.array([msg.twist.twist.linear.x, msg.twist.twist.angular.z])
+            self.odom_stamp_ns = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        elif name == "hazard_detection":
+            self.hazards = tuple((int(d.type), d.header.frame_id) for d in msg.detections)
+        elif name == "ir_intensity":
+            self.ir_intensity = np.array([r.value for r in msg.readings], np.int16)
+        elif name == "battery_state":
+            self.battery_fraction = float(msg.percentage)
+        elif name == "dock_status":
+            self.is_docked, self.dock_visible = bool(msg.is_docked), bool(msg.dock_visible)
+        self.received_s[name] = now_s
+        self.counts[name] = self.counts.get(name, 0) + 1
+
+    def copy(self) -> "Create3State":
+        return Create3State(self.pose_xy_yaw.copy(), self.velocity_mps_radps.copy(), self.odom_stamp_ns, self.hazards,
+                            self.ir_intensity.copy(), self.battery_fraction, self.is_docked, self.dock_visible,
+                            dict(self.received_s), dict(self.counts))
+
 
 class Create3Link:
     """A Cyclone DDS connection to a Create 3 (or the fake one in ``ovnav.hal.fakes.create3_dds``)."""
@@ -158,32 +181,14 @@ class Create3Link:
     def _store(self, name: str, msg) -> None:
         now = time.monotonic()
         with self._lock:
-            s = self._state
-            if name == "odom":
-                p = msg.pose.pose
-                s.pose_xy_yaw = np.array([p.position.x, p.position.y, m.quaternion_to_yaw(p.orientation)])
-                s.velocity_mps_radps = np.array([msg.twist.twist.linear.x, msg.twist.twist.angular.z])
-                s.odom_stamp_ns = msg.header.stamp.to_ns()
-            elif name == "hazard_detection":
-                s.hazards = tuple((int(d.type), d.header.frame_id) for d in msg.detections)
-            elif name == "ir_intensity":
-                s.ir_intensity = np.array([r.value for r in msg.readings], np.int16)
-            elif name == "battery_state":
-                s.battery_fraction = float(msg.percentage)
-            elif name == "dock_status":
-                s.is_docked, s.dock_visible = bool(msg.is_docked), bool(msg.dock_visible)
-            s.received_s[name] = now
-            s.counts[name] = s.counts.get(name, 0) + 1
+            self._state.update(name, msg, now)
         if self._on_message is not None:
             self._on_message(name, msg)
 
     def state(self) -> Create3State:
         """A copy of the latest sensor state."""
         with self._lock:
-            s = self._state
-            return Create3State(s.pose_xy_yaw.copy(), s.velocity_mps_radps.copy(), s.odom_stamp_ns, s.hazards,
-                                s.ir_intensity.copy(), s.battery_fraction, s.is_docked, s.dock_visible,
-                                dict(s.received_s), dict(s.counts))
+            return self._state.copy()
 
     def wait_for(self, topic: str, timeout_s: float) -> bool:
         """Block until ``topic`` has delivered a message (discovery takes a fraction of a second)."""

@@ -7,12 +7,10 @@ imported only when ``[create3].transport = "rclpy"``.
 import threading
 import time
 
-import numpy as np
 
 from ovnav.errors import UserError
 from ovnav.hal.config import Create3Config
 from ovnav.hal.create3.dds import Create3State
-from ovnav.hal.create3.messages import quaternion_to_yaw
 
 
 class Create3Ros2Link:
@@ -54,31 +52,13 @@ class Create3Ros2Link:
     def _callback(self, name: str):
         def store(msg) -> None:
             with self._lock:
-                s = self._state
-                if name == "odom":
-                    p = msg.pose.pose
-                    s.pose_xy_yaw = np.array([p.position.x, p.position.y, quaternion_to_yaw(p.orientation)])
-                    s.velocity_mps_radps = np.array([msg.twist.twist.linear.x, msg.twist.twist.angular.z])
-                    s.odom_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                elif name == "hazard_detection":
-                    s.hazards = tuple((int(d.type), d.header.frame_id) for d in msg.detections)
-                elif name == "ir_intensity":
-                    s.ir_intensity = np.array([r.value for r in msg.readings], np.int16)
-                elif name == "battery_state":
-                    s.battery_fraction = float(msg.percentage)
-                elif name == "dock_status":
-                    s.is_docked, s.dock_visible = bool(msg.is_docked), bool(msg.dock_visible)
-                s.received_s[name] = time.monotonic()
-                s.counts[name] = s.counts.get(name, 0) + 1
+                self._state.update(name, msg, time.monotonic())
 
         return store
 
     def state(self) -> Create3State:
         with self._lock:
-            s = self._state
-            return Create3State(s.pose_xy_yaw.copy(), s.velocity_mps_radps.copy(), s.odom_stamp_ns, s.hazards,
-                                s.ir_intensity.copy(), s.battery_fraction, s.is_docked, s.dock_visible,
-                                dict(s.received_s), dict(s.counts))
+            return self._state.copy()
 
     def wait_for(self, topic: str, timeout_s: float) -> bool:
         deadline = time.monotonic() + timeout_s
