@@ -29,14 +29,13 @@ start to the nearest viewpoint of any instance.
 
 import gzip
 import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ovnav.atomic_io import write_bytes_atomic
 from ovnav.errors import UserError
 from ovnav.scenes import vocabulary
 
@@ -96,18 +95,6 @@ class Episode:
         return self.goal_set.instances
 
 
-def _write_atomic(path: Path, payload: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(payload)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
 
 def _round_xy(xy: np.ndarray) -> list[list[float]]:
     return [[round(float(x), 4), round(float(y), 4)] for x, y in np.asarray(xy).reshape(-1, 2)]
@@ -151,7 +138,7 @@ def save(path: str | Path, episodes: list[Episode], split: str, info: dict[str, 
     """Write ``episodes`` to ``path`` (gzipped when it ends in ``.gz``) atomically; returns the path."""
     path = Path(path)
     text = json.dumps(to_dict(episodes, split, info), separators=(",", ":")).encode()
-    _write_atomic(path, gzip.compress(text, mtime=0) if path.suffix == ".gz" else text)
+    write_bytes_atomic(path, gzip.compress(text, mtime=0) if path.suffix == ".gz" else text)
     return path
 
 

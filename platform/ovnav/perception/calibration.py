@@ -15,8 +15,6 @@ nearest the segmenter's default; a category with fewer than ``min_frames`` frame
 """
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -24,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 
+from ovnav.atomic_io import write_text_atomic
 from ovnav.errors import UserError
 from ovnav.perception.metrics import SegCounts, frame_outcome
 
@@ -130,16 +129,7 @@ def save_thresholds(
         "thresholds": dict(sorted(thresholds.items())), "grid": list(THRESHOLD_GRID), "criterion": CRITERION,
         "calibration": calibration,
     }
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(doc, f, indent=2, default=float)
-            f.write("\n")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    write_text_atomic(path, json.dumps(doc, indent=2, default=float) + "\n")
     return path
 
 

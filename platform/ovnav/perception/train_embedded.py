@@ -28,6 +28,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ovnav.atomic_io import write_text_atomic
 from ovnav.errors import UserError
 from ovnav.perception import dataset
 from ovnav.perception.embedded_backend import MIN_AREA_FRACTION, WEIGHTS_FILE, load_model, save_weights
@@ -185,9 +186,7 @@ def _write_card(out: Path, info: dict) -> None:
         f"FNR {best['fnr']:.3f} over {best['frames']} views",
         "",
     ]
-    tmp = out / "card.md.tmp"
-    tmp.write_text("\n".join(lines), encoding="utf-8")
-    tmp.replace(out / "card.md")
+    write_text_atomic(out / "card.md", "\n".join(lines))
 
 
 def _generated(seeds: list[int], out_dir: Path) -> list[Path]:

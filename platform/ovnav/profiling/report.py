@@ -7,11 +7,11 @@ two reports. Every timing carries the machine and software versions it was measu
 import json
 import os
 import platform as stdlib_platform
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ovnav.atomic_io import write_bytes_atomic
 from ovnav.errors import UserError
 
 SCHEMA_VERSION = 1
@@ -70,13 +70,6 @@ def load(path: str | Path) -> dict:
         raise UserError(f"{path}: not valid JSON ({err})") from None
     validate(report)
     return report
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
 
 
 def _markdown(report: dict) -> str:
@@ -158,8 +151,8 @@ def write(report: dict, out_dir: str | Path, step_samples_ms: np.ndarray | None 
     validate(report)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out_dir / "report.json", json.dumps(report, indent=2).encode())
-    _atomic_write(out_dir / "report.md", _markdown(report).encode())
+    write_bytes_atomic(out_dir / "report.json", json.dumps(report, indent=2).encode())
+    write_bytes_atomic(out_dir / "report.md", _markdown(report).encode())
     return [out_dir / "report.json", out_dir / "report.md", *_plots(report, step_samples_ms, out_dir)]
 
 

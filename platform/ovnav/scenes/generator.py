@@ -13,8 +13,6 @@ top; walls are 2.5 m high boxes, with non-colliding paint and windows on their f
 objects are bodies ``obj:<category>:<n>`` without joints.
 """
 
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ovnav.atomic_io import write_bytes_atomic
 from ovnav.scenes import decor, layout
 from ovnav.scenes.furnishing import furnish
 from ovnav.scenes.labels import label_model, object_name
@@ -218,11 +217,5 @@ def write_scene(scene: GeneratedScene, out_dir: str | Path) -> Path:
     """Write ``<out_dir>/<name>.xml`` and its mesh files (each via a temporary file and a rename)."""
     out_dir = Path(out_dir)
     for relative, data in {**scene.files, f"{scene.name}.xml": scene.xml}.items():
-        target = out_dir / relative
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
+        write_bytes_atomic(out_dir / relative, data)
     return out_dir / f"{scene.name}.xml"

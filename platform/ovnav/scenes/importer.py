@@ -10,8 +10,6 @@ tables, L-shapes and lamps far better than one hull. Mesh files are referenced r
 ``<out>``, so include the fragment from a scene file in that folder.
 """
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 import xml.etree.ElementTree as ET
@@ -19,6 +17,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import trimesh
 
+from ovnav.atomic_io import write_bytes_atomic
 from ovnav.errors import UserError
 from ovnav.scenes.labels import object_name
 from ovnav.scenes.mjcf import MESH_DIR, fmt, sub, to_bytes
@@ -132,15 +131,6 @@ def _colour(mesh: trimesh.Trimesh) -> tuple[float, float, float, float]:
     return (float(rgba[0]), float(rgba[1]), float(rgba[2]), 1.0)
 
 
-def _write(target: Path, data: bytes) -> None:
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, target)
-
-
 def import_mesh(path: str | Path, category: Category, out_dir: str | Path, scale: float = 1.0,
                 instance: str | None = None, hulls: int = 4, pos_xy_yaw=(0.0, 0.0, 0.0)) -> ImportedObject:
     """Convert the mesh file ``path`` into ``<out_dir>/<instance>.xml`` plus mesh files."""
@@ -171,8 +161,8 @@ def import_mesh(path: str | Path, category: Category, out_dir: str | Path, scale
                f"include it from a scene in this folder with an include element (file {stem}.xml)")
     xml_path = out_dir / f"{stem}.xml"
     for relative, data in files.items():
-        _write(out_dir / relative, data)
-    _write(xml_path, to_bytes(root, comment.replace("--", "-")))
+        write_bytes_atomic(out_dir / relative, data)
+    write_bytes_atomic(xml_path, to_bytes(root, comment.replace("--", "-")))
     size = mesh.bounds[1] - mesh.bounds[0]
     return ImportedObject(xml_path, tuple(out_dir / r for r in files), object_name(category, instance),
                           (float(size[0]), float(size[1]), float(size[2])), len(pieces))
