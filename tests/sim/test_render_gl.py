@@ -68,3 +68,12 @@ def test_switching_backend_in_one_process_is_refused():
     assert select_backend("egl").name == "egl"
     with pytest.raises(UserError, match="egl"):
         select_backend("osmesa")
+
+
+def test_mujoco_imported_first_with_the_same_backend_is_accepted():
+    result = _python(
+        "import mujoco\nfrom ovnav.sim.gl import select_backend\nprint(select_backend(None).name)",
+        MUJOCO_GL="egl",
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split()[-1] == "egl"

@@ -39,6 +39,14 @@ _INSTALL: dict[str, str] = {
 _MODULE: dict[str, str] = {"egl": "mujoco.egl", "osmesa": "mujoco.osmesa"}
 """Backend name -> the mujoco module that provides its ``GLContext``."""
 
+_SERVES: dict[str, frozenset[str]] = {
+    "egl": frozenset({"egl"}),
+    "osmesa": frozenset({"osmesa"}),
+    "linux": frozenset({"egl", "glx"}),
+}
+"""PyOpenGL platform module -> the backends it can drive. PyOpenGL 3 has one module per backend;
+PyOpenGL 4 serves EGL and GLX from one ``linux`` platform that picks the API when a context is made."""
+
 BACKENDS: tuple[str, ...] = tuple(_LIBRARY)
 
 
@@ -84,7 +92,7 @@ def _check_process_state(chosen: str) -> None:
     gl_platform = sys.modules.get("OpenGL.platform")
     if gl_platform is not None:
         active = type(gl_platform.PLATFORM).__module__.rsplit(".", 1)[-1]
-        if active != chosen:
+        if chosen not in _SERVES.get(active, frozenset({active})):
             raise _fail(
                 f"OpenGL was already initialised for {active!r} in this process, so {chosen!r} cannot start; "
                 "select the backend before anything imports mujoco or OpenGL"
