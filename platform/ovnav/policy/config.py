@@ -21,6 +21,9 @@ class PolicyConfig:
 
     image_encoder: str = "siglip-b16-256"
     """Frozen image encoder (``ovnav.policy.image_encoder``); its features are the image input."""
+    image_px: int | None = None
+    """Side of the square image the frozen encoder sees; None = the encoder's own input size (224
+    for EfficientNet-Lite0, 256 for SigLIP). A smaller side costs quadratically less per frame."""
     text_encoder: str = "siglip"
     """Text encoder of the goal (``ovnav.policy.text_encoder``)."""
     n_actions: int = 4
@@ -80,6 +83,7 @@ class PolicyConfig:
             ((self.d_model // max(self.n_heads, 1)) % 2 == 0, "the head width d_model / n_heads must be even (RoPE)"),
             (1 <= self.context <= self.max_positions, "context must lie in [1, max_positions]"),
             (self.mask_px % 2 == 0, "mask_px must be even (average-pooled by 2)"),
+            (self.image_px is None or self.image_px >= 32, "image_px must be None or at least 32"),
             (self.n_actions >= 1 and self.prev_action_tokens >= self.n_actions + 1,
              "prev_action_tokens must be at least n_actions + 1"),
             (len(self.mask_stages) >= 1 and all(c % 2 == 0 for c in self.mask_stages),
@@ -124,14 +128,16 @@ PRESETS: dict[str, PolicyConfig] = {
     "cpu-small": PolicyConfig(
         image_encoder="efficientnet-lite0",
         text_encoder="minilm",
+        image_px=128,
+        mask_px=96,
         mask_stages=(16, 32, 64, 128),
         mask_dim=64,
         d_model=256,
         n_layers=4,
         n_heads=4,
         mlp_hidden=512,
-        seg_channels=(128, 64, 32, 16, 8),
-        seg_points=4096,
+        seg_channels=(64, 32, 16, 8),
+        seg_points=1024,
     ),
     "tiny": PolicyConfig(
         image_encoder="efficientnet-lite0",
@@ -148,7 +154,10 @@ PRESETS: dict[str, PolicyConfig] = {
 }
 """``ovsegdt-siglip``: the paper's network. ``ovsegdt-lite0``: the paper's widths on the embedded
 encoders (EfficientNet-Lite0 + MiniLM). ``cpu-small``: the shipped CPU policy, the same architecture
-at half width (transformer 256 / 4 heads of 64 / MLP 512, mask ResNet9 16..128 -> 64). ``tiny``:
+at half width (transformer 256 / 4 heads of 64 / MLP 512, mask ResNet9 16..128 -> 64) on inputs sized
+for 2 CPU cores: the frozen encoder sees 128 px (3.6x cheaper per frame than 224), masks enter at
+96 px (max-pooled, so far objects survive) and the segmentation head predicts 32x32 from 1024
+points (the head's loss was 80 % of a training pass at 224 px / 64x64 / 4096 points). ``tiny``:
 the same architecture at toy widths (context still 100) for fast tests of code that needs a policy."""
 
 

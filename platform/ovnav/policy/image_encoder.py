@@ -64,9 +64,10 @@ class EncoderSpec:
 class FrozenImageEncoder:
     """A frozen network plus its preprocessing. ``features`` is the only entry point the platform uses."""
 
-    def __init__(self, spec: EncoderSpec, net: torch.nn.Module, scale: Callable[[torch.Tensor], torch.Tensor]) -> None:
+    def __init__(self, spec: EncoderSpec, net: torch.nn.Module, scale: Callable[[torch.Tensor], torch.Tensor],
+                 input_px: int | None = None) -> None:
         self.spec = spec
-        self.name, self.dim, self.input_px = spec.name, spec.dim, spec.input_px
+        self.name, self.dim, self.input_px = spec.name, spec.dim, input_px or spec.input_px
         self._net = net.eval().requires_grad_(False)
         self._scale = scale
 
@@ -74,7 +75,8 @@ class FrozenImageEncoder:
         """(B, H, W, 3) uint8 -> (B, 3, input_px, input_px) float32, scaled for the network."""
         x = squash_rgb(rgb_uint8)
         if self.input_px != SQUASH_PX:
-            x = F.interpolate(x, size=(self.input_px, self.input_px), mode="bilinear", align_corners=False)
+            x = F.interpolate(x, size=(self.input_px, self.input_px), mode="bilinear",
+                              antialias=self.input_px < SQUASH_PX, align_corners=False)
         return self._scale(x)
 
     @torch.no_grad()
@@ -87,17 +89,19 @@ class FrozenImageEncoder:
         return self._net
 
 
-def _build_efficientnet(weights: str | Path | None) -> FrozenImageEncoder:
+def _build_efficientnet(weights: str | Path | None, input_px: int | None) -> FrozenImageEncoder:
     from ovnav.policy import efficientnet_lite as enet
 
     net = enet.load_pretrained(weights)
     return FrozenImageEncoder(ENCODER_SPECS["efficientnet-lite0"], net,
-                              lambda x: (x - enet.INPUT_MEAN) / enet.INPUT_STD)
+                              lambda x: (x - enet.INPUT_MEAN) / enet.INPUT_STD, input_px)
 
 
-def _build_siglip(weights: str | Path | None) -> FrozenImageEncoder:
+def _build_siglip(weights: str | Path | None, input_px: int | None) -> FrozenImageEncoder:
     from ovnav.policy.siglip_vit import load_siglip_vision
 
+    if input_px not in (None, ENCODER_SPECS["siglip-b16-256"].input_px):
+        raise UserError(f"siglip-b16-256 takes 256 px images (its position table is fixed); got image_px={input_px}")
     net = load_siglip_vision(weights)
     return FrozenImageEncoder(ENCODER_SPECS["siglip-b16-256"], net, lambda x: x / 127.5 - 1.0)
 
@@ -107,7 +111,7 @@ ENCODER_SPECS: dict[str, EncoderSpec] = {
     "siglip-b16-256": EncoderSpec("siglip-b16-256", 768, 256, 92_930_304),
 }
 
-IMAGE_ENCODERS: dict[str, Callable[[str | Path | None], FrozenImageEncoder]] = {
+IMAGE_ENCODERS: dict[str, Callable[[str | Path | None, int | None], FrozenImageEncoder]] = {
     "efficientnet-lite0": _build_efficientnet,
     "siglip-b16-256": _build_siglip,
 }
@@ -120,7 +124,9 @@ def encoder_spec(name: str) -> EncoderSpec:
     return ENCODER_SPECS[name]
 
 
-def build_image_encoder(name: str = "efficientnet-lite0", weights: str | Path | None = None) -> FrozenImageEncoder:
-    """The frozen encoder ``name`` with its weights (packaged for EfficientNet, ``weights`` for SigLIP)."""
+def build_image_encoder(name: str = "efficientnet-lite0", weights: str | Path | None = None,
+                        input_px: int | None = None) -> FrozenImageEncoder:
+    """The frozen encoder ``name`` with its weights (packaged for EfficientNet, ``weights`` for SigLIP),
+    fed ``input_px`` square images (None = the encoder's own size; a policy passes its ``image_px``)."""
     encoder_spec(name)
-    return IMAGE_ENCODERS[name](weights)
+    return IMAGE_ENCODERS[name](weights, input_px)

@@ -38,7 +38,7 @@ class NavigationPolicy:
 
         checkpoint = load_checkpoint(path, device)
         self.config, self.metadata = checkpoint.config, checkpoint.metadata
-        self.encoder = build_image_encoder(self.config.image_encoder, image_weights)
+        self.encoder = build_image_encoder(self.config.image_encoder, image_weights, self.config.image_px)
         self.runner = PolicyRunner(checkpoint.model, n_envs=1, device=device)
         self.sample = sample
         self._generator = torch.Generator().manual_seed(seed)

@@ -45,11 +45,11 @@ def load_policy(policy: str) -> tuple[OVSegDT, str]:
     return build_policy(policy).eval(), f"preset {policy} (random weights)"
 
 
-def load_image_encoder(name: str, weights: str | None) -> tuple[FrozenImageEncoder, str]:
+def load_image_encoder(name: str, weights: str | None, input_px: int | None = None) -> tuple[FrozenImageEncoder, str]:
     """The policy's frozen image encoder; SigLIP without local weights is built with random weights
     (same architecture and cost), and the report says so."""
     try:
-        return build_image_encoder(name, weights), "pretrained"
+        return build_image_encoder(name, weights, input_px), "pretrained"
     except UserError:
         if name != "siglip-b16-256" or weights is not None:
             raise
