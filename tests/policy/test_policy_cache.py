@@ -78,3 +78,20 @@ def test_batched_envs_are_independent():
 def test_unknown_cache_mode():
     with pytest.raises(UserError, match="window, kv"):
         PolicyRunner(_model(), 1, mode="ring")
+
+
+def test_fast_exact_step_equals_the_window_step_before_and_after_the_slide():
+    """``step_exact_fast`` (KV cache while young, window after) returns what ``step`` returns."""
+    model = _model()
+    image, text, prev, mask = _episode(model, 2, 130, seed=4)
+    window = list(model.empty_window(2))
+    both = [*model.empty_window(2), *model.empty_kv_cache(2)]
+    offset = torch.tensor([0, 40])  # env 1 is 40 steps older: the batch mixes young and slid windows
+    worst = 0.0
+    with torch.no_grad():
+        for t in range(130):
+            args = (image[:, t], text, prev[:, t], mask[:, t], offset + t)
+            a, va, *window = model.step(*args, *window)
+            b, vb, *both = model.step_exact_fast(*args, *both)
+            worst = max(worst, float((a - b).abs().max()), float((va - vb).abs().max()))
+    assert worst <= 1e-4

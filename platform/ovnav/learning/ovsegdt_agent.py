@@ -6,8 +6,9 @@ the goal mask squashed to ``mask_px`` x ``mask_px`` uint8 by the deployed policy
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
 GT mask, else it is the input mask (method.md, "Segmentation head").
 
-Acting uses ``OVSegDT.step`` (the window cache), which equals the chunk forward over the last
-``context`` steps with true position ids: the same computation training chunks see.
+Acting uses ``OVSegDT.step_exact_fast`` (the window cache, answered by the KV cache while an
+episode is younger than the window), which equals the chunk forward over the last ``context``
+steps with true position ids: the same computation training chunks see.
 """
 
 from pathlib import Path
@@ -36,7 +37,8 @@ class OVSegDTAgent:
         self.preset_name = config if isinstance(config, str) else None
         self.device = torch.device(device)
         self.network = OVSegDT(self.policy_config).to(self.device).eval()
-        self.encoder = encoder or build_image_encoder(self.policy_config.image_encoder, encoder_weights)
+        self.encoder = encoder or build_image_encoder(
+            self.policy_config.image_encoder, encoder_weights, self.policy_config.image_px)
         self.encoder.network.to(self.device)
         self.num_actions = self.policy_config.n_actions
 
@@ -52,19 +54,21 @@ class OVSegDTAgent:
             inputs["seg_target"] = resize_mask(obs["seg_target"], cfg.mask_px)
         return inputs
 
+    STATE_KEYS = ("tokens", "positions", "valid", "k", "v", "kv_valid")
+
     def initial_state(self, num_envs: int) -> dict[str, torch.Tensor]:
-        tokens, positions, valid = self.network.empty_window(num_envs, self.device)
-        return {"tokens": tokens, "positions": positions, "valid": valid}
+        cache = (*self.network.empty_window(num_envs, self.device), *self.network.empty_kv_cache(num_envs, self.device))
+        return dict(zip(self.STATE_KEYS, cache))
 
     @torch.no_grad()
     def act(self, inputs, episode_step, state):
         d = self.device
-        fresh = (episode_step == 0).to(d)
-        valid = state["valid"] & ~fresh[:, None]
-        logits, values, tokens, positions, valid = self.network.step(
+        fresh = (episode_step == 0).to(d)[:, None]
+        cache = {**state, "valid": state["valid"] & ~fresh, "kv_valid": state["kv_valid"] & ~fresh}
+        logits, values, *cache = self.network.step_exact_fast(
             inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d), inputs["mask"].to(d),
-            episode_step.to(d), state["tokens"], state["positions"], valid)
-        return logits.cpu(), values.cpu(), {"tokens": tokens, "positions": positions, "valid": valid}
+            episode_step.to(d), *(cache[k] for k in self.STATE_KEYS))
+        return logits.cpu(), values.cpu(), dict(zip(self.STATE_KEYS, cache))
 
     def forward_chunks(self, inputs, position_ids, valid):
         d = self.device

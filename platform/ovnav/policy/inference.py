@@ -11,6 +11,9 @@ Two cache modes (``CACHE_MODES``):
   per step, not once per step per window position) and runs the transformer over the window. It is
   *exactly* the chunk forward over the last ``context`` steps with their true position ids, i.e.
   what the policy was trained on (chunks of at most ``context`` steps, random position offsets).
+  A per-layer KV cache rides along and answers while an episode is younger than ``context``
+  steps, where it equals the window (``OVSegDT.step_exact_fast``), so the window pass is paid only
+  after it slides.
 - ``kv``: a per-layer key/value cache (one query per layer per step): faster, equal to ``window``
   for an episode's first ``context`` steps, an approximation after the window slides (deep-layer
   keys keep history from before the window). ``platform bench policy`` measures both.
@@ -35,8 +38,12 @@ class PolicyRunner:
         self.model = model.eval()
         self.n_envs, self.mode = n_envs, mode
         self.device = torch.device(device)
-        empty = model.empty_window if mode == "window" else model.empty_kv_cache
-        self.cache = list(empty(n_envs, self.device))  # [..., valid (N, W) bool]
+        if mode == "window":
+            self.cache = [*model.empty_window(n_envs, self.device), *model.empty_kv_cache(n_envs, self.device)]
+            self._valid_slots = (2, 5)  # the window's and the KV cache's valid (N, W) masks
+        else:
+            self.cache = list(model.empty_kv_cache(n_envs, self.device))
+            self._valid_slots = (2,)
         self.step_index = torch.zeros(n_envs, dtype=torch.long, device=self.device)
 
     def reset(self, env_mask: torch.Tensor | None = None) -> None:
@@ -44,7 +51,8 @@ class PolicyRunner:
         if env_mask is None:
             env_mask = torch.ones(self.n_envs, dtype=torch.bool)
         env_mask = torch.as_tensor(env_mask, dtype=torch.bool, device=self.device)
-        self.cache[-1] = self.cache[-1] & ~env_mask[:, None]
+        for i in self._valid_slots:
+            self.cache[i] = self.cache[i] & ~env_mask[:, None]
         self.step_index = torch.where(env_mask, torch.zeros_like(self.step_index), self.step_index)
 
     @torch.no_grad()
@@ -59,7 +67,7 @@ class PolicyRunner:
         """
         if done is not None:
             self.reset(done)
-        step = self.model.step if self.mode == "window" else self.model.step_kv
+        step = self.model.step_exact_fast if self.mode == "window" else self.model.step_kv
         d = self.device
         logits, values, *self.cache = step(image_features.to(d), text.to(d), prev_action.to(d), goal_mask.to(d),
                                            self.step_index, *self.cache)

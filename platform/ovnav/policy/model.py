@@ -147,18 +147,51 @@ class OVSegDT(nn.Module):
                    token_positions: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
         """The transformer and heads part of ``step`` for an already fused token x (N, C)."""
         positions = positions.long()
+        tokens, token_positions, valid = self._write_window(x, positions, tokens, token_positions, valid)
+        h = self._window_hidden(positions, tokens, token_positions, valid)
+        return self.actor(h), self.critic(h)[:, 0], tokens, token_positions, valid
+
+    def _write_window(self, x: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
+                      token_positions: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """Put token x (N, C) at ring slot ``position % W``; returns tokens, token_positions, valid."""
         window = tokens.shape[1]
-        slot = torch.nn.functional.one_hot(positions % window, window)  # (N, W)
-        here = slot.bool()
+        here = torch.nn.functional.one_hot(positions % window, window).bool()  # (N, W)
         tokens = torch.where(here[:, :, None], x[:, None, :], tokens)  # (N, W, C)
         token_positions = torch.where(here, positions[:, None], token_positions)  # (N, W)
-        valid = valid | here
+        return tokens, token_positions, valid | here
+
+    def _window_hidden(self, positions: torch.Tensor, tokens: torch.Tensor, token_positions: torch.Tensor,
+                       valid: torch.Tensor) -> torch.Tensor:
+        """The transformer over each window, causally by true position; (N, C) output of ``positions``."""
+        window = tokens.shape[1]
+        slot = torch.nn.functional.one_hot(positions % window, window)  # (N, W)
         query, key = token_positions[:, :, None], token_positions[:, None, :]
         allowed = valid[:, None, :] & (key <= query) & (key > query - self.cfg.context)  # (N, W, W)
-        slots = torch.arange(window, device=x.device)
+        slots = torch.arange(window, device=tokens.device)
         allowed = allowed | (slots[:, None] == slots[None, :])  # a query always sees itself
-        h = self.transformer(tokens, token_positions, allowed, query=slot)[:, 0]  # (N, C): this step's output
-        return self.actor(h), self.critic(h)[:, 0], tokens, token_positions, valid
+        return self.transformer(tokens, token_positions, allowed, query=slot)[:, 0]
+
+    def step_exact_fast(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
+                        goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
+                        token_positions: torch.Tensor, valid: torch.Tensor, k_cache: torch.Tensor,
+                        v_cache: torch.Tensor, kv_valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """``step``'s result (the window forward) at about ``step_kv``'s cost while episodes are young.
+
+        Both caches are kept: the per-layer KV cache answers for environments whose step index is
+        below ``context`` (there it equals the window exactly), and the window transformer runs
+        only for the environments whose window has slid. Arguments as ``step`` followed by the
+        ``empty_kv_cache`` triple; returns logits (N, A), values (N,), then the six cache tensors.
+        """
+        positions = positions.long()
+        x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
+        hidden, k_cache, v_cache, kv_valid = self.transformer.step(x, positions, k_cache, v_cache, kv_valid)
+        tokens, token_positions, valid = self._write_window(x, positions, tokens, token_positions, valid)
+        slid = torch.nonzero(positions >= self.cfg.context)[:, 0]  # (S,)
+        if slid.numel():
+            window_hidden = self._window_hidden(positions[slid], tokens[slid], token_positions[slid], valid[slid])
+            hidden = hidden.index_copy(0, slid, window_hidden)
+        return (self.actor(hidden), self.critic(hidden)[:, 0], tokens, token_positions, valid,
+                k_cache, v_cache, kv_valid)
 
     def empty_kv_cache(self, n_envs: int, device: torch.device | str = "cpu",
                        dtype: torch.dtype = torch.float32) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
