@@ -117,3 +117,22 @@ def test_random_teacher_is_seeded(two_rooms_episodes):
     a, b = build_teacher("random", seed=4), build_teacher("random", seed=4)
     assert [a.act(None) for _ in range(20)] == [b.act(None) for _ in range(20)]
     assert math.isfinite(two_rooms_episodes[1][0].geodesic_distance_m)
+
+
+def test_loaded_scenes_are_kept_up_to_the_limit_and_reused(two_rooms, tmp_path, embeddings):
+    """Episodes alternating between two scenes reuse the loaded worlds; a limit of 1 reloads each time."""
+    episodes = (generate([str(two_rooms)], GenerateConfig(split="val_unseen", n=1, seed=0, min_distance_m=2.5))
+                + generate(["studio"], GenerateConfig(split="train", n=1, seed=3, min_distance_m=2.0)))
+    path = episode_io.save(tmp_path / "two_scenes.json", episodes, "train")
+    for limit, distinct_worlds in ((2, 2), (1, 4)):
+        env = _env(path, embeddings, episode_order="sequential", max_loaded_scenes=limit)
+        try:
+            worlds = []
+            for i in range(4):
+                obs, _ = env.reset(seed=i)
+                worlds.append(env.world)
+                assert env.episode.scene == episodes[i % 2].scene
+                env.step(Action.TURN_LEFT)
+            assert len({id(w) for w in worlds}) == distinct_worlds
+        finally:
+            env.close()

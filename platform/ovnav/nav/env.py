@@ -24,6 +24,7 @@ are built when an episode first needs that scene.
 import math
 import string
 import warnings
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -62,6 +63,9 @@ class EnvConfig:
     """Also offer LOOK_UP / LOOK_DOWN (action space of 6 instead of 4)."""
     episode_order: str = "random"
     """``random`` (drawn with the env's seeded generator) or ``sequential`` (file order, cycling)."""
+    max_loaded_scenes: int = 4
+    """Scenes kept loaded (world, renderer, grids), least recently used evicted first: switching
+    to a loaded scene is a reset (tens of ms) instead of a load (about 1 s)."""
 
 
 def embed_goal_texts(texts: list[str], encoder_name: str) -> dict[str, np.ndarray]:
@@ -88,6 +92,8 @@ class _Scene:
     """The graph teachers plan on: roomy navigable cells (``generate.roomy_navigable``) with
     clearance costs."""
     instance_xy_m: dict[str, np.ndarray]
+    fields: dict = field(default_factory=dict)
+    """Goal-set key -> (geodesic field, planning field), computed once per goal set."""
 
 
 class ObjectNavEnv(gym.Env):
@@ -128,7 +134,7 @@ class ObjectNavEnv(gym.Env):
         self.world_seed = world_seed
         self.teacher: Teacher | None = build_teacher(config.teacher, world_seed) if config.teacher else None
         self._scene: _Scene | None = None
-        self._fields: dict[str, tuple[DistanceField, DistanceField]] = {}
+        self._loaded: OrderedDict[str, _Scene] = OrderedDict()
         self._tracker = RewardTracker(config.reward)
         self._next_index = 0
         self.episode: Episode | None = None
@@ -140,9 +146,12 @@ class ObjectNavEnv(gym.Env):
         from ovnav.sim.renderer import CameraRenderer
         from ovnav.sim.world import World
 
-        if self._scene is not None and self._scene.name == name:
+        if name in self._loaded:
+            self._loaded.move_to_end(name)
+            self._scene = self._loaded[name]
             return self._scene
-        self._close_scene()
+        while len(self._loaded) >= max(1, self.config.max_loaded_scenes):
+            _close(self._loaded.popitem(last=False)[1])
         self._check_scene_digest(name)
         world = World(resolve_scene(name), camera=self.camera, seed=self.world_seed)
         renderer = CameraRenderer(world.model, world.camera_name, self.camera.width_px, self.camera.height_px,
@@ -153,6 +162,7 @@ class ObjectNavEnv(gym.Env):
         centres = {inst.name: data.geom_xpos[list(inst.geom_ids), :2].mean(axis=0) for inst in labels.instances}
         planning = planning_graph(grid)
         self._scene = _Scene(name, world, renderer, grid, graph, planning, centres)
+        self._loaded[name] = self._scene
         return self._scene
 
     def _check_scene_digest(self, name: str) -> None:
@@ -165,13 +175,12 @@ class ObjectNavEnv(gym.Env):
 
     def _fields_of(self, episode: Episode) -> tuple[DistanceField, DistanceField]:
         """(geodesic field, teachers' planning field) of the episode's goal set, computed once."""
-        key = episode.goal_set.key
-        if key not in self._fields:
-            scene = self._scene
+        key, scene = episode.goal_set.key, self._scene
+        if key not in scene.fields:
             cells = cells_of_points(scene.grid, episode.goal_set.all_viewpoints_xy_m())
-            self._fields[key] = (DistanceField(scene.grid, scene.graph.distance_field(cells)),
+            scene.fields[key] = (DistanceField(scene.grid, scene.graph.distance_field(cells)),
                                  DistanceField(scene.grid, scene.planning_graph.distance_field(cells)))
-        return self._fields[key]
+        return scene.fields[key]
 
     def _choose(self, options: dict | None) -> Episode:
         options = options or {}
@@ -311,10 +320,14 @@ class ObjectNavEnv(gym.Env):
         )
 
     def _close_scene(self) -> None:
-        if self._scene is not None:
-            self._scene.renderer.close()
-            close = getattr(self._scene.world, "close", None)
-            if close is not None:
-                close()
-            self._scene = None
-            self._fields.clear()
+        while self._loaded:
+            _close(self._loaded.popitem()[1])
+        self._scene = None
+
+
+def _close(scene: _Scene) -> None:
+    """Free a loaded scene's renderer (GL context) and world."""
+    scene.renderer.close()
+    close = getattr(scene.world, "close", None)
+    if close is not None:
+        close()
