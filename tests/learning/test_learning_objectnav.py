@@ -72,3 +72,35 @@ def test_dagger_on_objectnav_lowers_imitation_loss(tmp_path, episodes_file):
     assert saved.metadata["steps"] == 8 and saved.metadata["algorithm"] == "dagger"
     for name, value in saved.model.state_dict().items():
         torch.testing.assert_close(value, agent.network.state_dict()[name])
+
+
+def test_fine_tuning_on_predicted_masks_keeps_gt_targets_and_a_frozen_mask_encoder(tmp_path, episodes_file):
+    """``platform train --segmenter embedded``: the policy sees predicted masks, L_seg's target is the GT
+    mask, and the goal-mask encoder (weights and running statistics) does not change."""
+    from ovnav.learning.train_cli import env_wrapper
+
+    torch.manual_seed(0)
+    agent = OVSegDTAgent("cpu-small")
+    agent.freeze_mask_encoder()
+    encoder_before = {k: v.clone() for k, v in agent.network.goal_mask_encoder.state_dict().items()}
+    fusion_before = agent.network.fusion.weight.clone()
+    env_config = env_config_for(episodes_file, "ovon", (64, 112), "expert", agent.policy_config.text_encoder)
+    envs = InProcessEnvs(env_config, num_envs=1, seed=0, wrap=env_wrapper({"segmenter": "embedded"}))
+    config = TrainConfig(algo="ppo", num_envs=1, rollout_steps=6, total_steps=6, num_minibatches=1,
+                         lr=1e-3, checkpoint_every=10)
+    trainer = Trainer(config, agent, envs, tmp_path, SOLO, progress=False)
+    try:
+        trainer._finished = []
+        trainer._collect()
+        stored = trainer.storage.inputs
+        assert "seg_target" in stored and stored["seg_target"].shape == stored["mask"].shape
+        gt = resize_mask(envs.envs[0].unwrapped._scene.renderer.render(envs.envs[0].unwrapped.world.data)
+                         .category_id == envs.envs[0].unwrapped._category_id, agent.policy_config.mask_px)
+        assert torch.equal(trainer.pending_inputs["seg_target"][0], gt[0])  # the target is the simulator's mask
+        trainer._after_update(trainer._learn(), 1.0)
+    finally:
+        envs.close()
+    for name, value in agent.network.goal_mask_encoder.state_dict().items():
+        assert torch.equal(value, encoder_before[name]), name
+    assert not torch.equal(agent.network.fusion.weight, fusion_before)
+    assert all(p.requires_grad is False for p in agent.network.goal_mask_encoder.parameters())

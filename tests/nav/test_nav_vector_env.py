@@ -39,3 +39,22 @@ def test_two_workers_batch_autoreset_and_restart(two_rooms_episodes, embeddings)
     finally:
         envs.close()
     assert envs.alive_workers == 0
+
+
+def test_wrapper_runs_inside_the_workers(two_rooms_episodes, embeddings):
+    """``wrap`` reaches each worker: a lighting augmentation there changes the frames the main process gets."""
+    import functools
+
+    from ovnav.perception.predicted_masks import wrap_env
+
+    config = EnvConfig(episodes=str(two_rooms_episodes[0]), image_size_px=(90, 160))
+    frames = {}
+    for name, wrap in (("plain", None), ("lit", functools.partial(wrap_env, segmenter=None, lighting_seed=0))):
+        envs = VectorObjectNavEnv(config, n_envs=1, seed=0, goal_embeddings=embeddings, wrap=wrap)
+        try:
+            obs, _ = envs.reset(seed=0)
+            frames[name] = obs["rgb"][0].astype(int)
+        finally:
+            envs.close()
+    assert frames["plain"].shape == frames["lit"].shape
+    assert np.abs(frames["plain"] - frames["lit"]).mean() > 0.1  # the same render, relit (seed 0)

@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from ovnav.learning.config import TrainConfig
     from ovnav.learning.envs import InProcessEnvs, env_config_for
     from ovnav.learning.ovsegdt_agent import OVSegDTAgent
-    from ovnav.learning.train_cli import _image_size
+    from ovnav.sim.camera import parse_image_size
     from ovnav.learning.trainer import Trainer
     from ovnav.nav.episodes import save
     from ovnav.nav.generate import GenerateConfig, generate
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         tmp = Path(tmp)
         episodes = save(tmp / "train.json.gz", generate([args.scene], GenerateConfig(split="train", n=20)), "train")
         agent = OVSegDTAgent(args.config)
-        env_config = env_config_for(episodes, "ovon", _image_size(args.image_size), "expert",
+        env_config = env_config_for(episodes, "ovon", parse_image_size(args.image_size), "expert",
                                     agent.policy_config.text_encoder)
         envs = InProcessEnvs(env_config, args.envs, seed=0)
         try:

@@ -7,6 +7,10 @@ or render contexts: the right choice when the CPU is contended).
 Both give the trainer batched observations with the teacher's label of each state in
 ``teacher_action``; a finished env is reset at once and reports its episode's success, SPL and
 collisions in ``infos[i]["episode"]``.
+
+``wrap`` (``nav.vector_env.EnvWrapper``) turns each ``ObjectNavEnv`` into the env that is stepped, e.g.
+predicted goal masks (``perception.predicted_masks.wrap_env``); when the wrapper moves the simulator's
+mask to ``info["gt_goal_mask"]``, the batch carries it as ``seg_target`` (the L_seg target stays GT).
 """
 
 from dataclasses import replace
@@ -19,17 +23,21 @@ from ovnav.errors import UserError
 BATCHED_KEYS = ("rgb", "goal_mask", "goal_embedding", "prev_action")
 
 
-def stack_observations(observations: list[dict], teacher_actions: list[int]) -> dict[str, np.ndarray]:
-    """Per-env observation dicts -> (N, ...) arrays of ``BATCHED_KEYS`` + ``teacher_action``."""
+def stack_observations(observations: list[dict], teacher_actions: list[int],
+                       gt_masks: list[np.ndarray | None] | None = None) -> dict[str, np.ndarray]:
+    """Per-env observation dicts -> (N, ...) arrays of ``BATCHED_KEYS`` + ``teacher_action``, and
+    ``seg_target`` (N, H, W) when every env reported its GT mask (``info["gt_goal_mask"]``)."""
     batch = {key: np.stack([np.asarray(o[key]) for o in observations]) for key in BATCHED_KEYS}
     batch["teacher_action"] = np.asarray(teacher_actions, dtype=np.int64)
+    if gt_masks is not None and all(m is not None for m in gt_masks):
+        batch["seg_target"] = np.stack([np.asarray(m) for m in gt_masks])
     return batch
 
 
 class InProcessEnvs:
     """N ``ObjectNavEnv`` in this process; env i is seeded with ``seed * 1000 + i`` on its first reset."""
 
-    def __init__(self, env_config, num_envs: int, seed: int):
+    def __init__(self, env_config, num_envs: int, seed: int, wrap=None):
         from ovnav.nav.env import ObjectNavEnv, embed_goal_texts
         from ovnav.nav.episodes import load
 
@@ -39,14 +47,20 @@ class InProcessEnvs:
         self.seed = seed
         self.envs = [ObjectNavEnv(env_config, episodes, embeddings, world_seed=seed * 1000 + i)
                      for i in range(num_envs)]
+        if wrap is not None:
+            self.envs = [wrap(env) for env in self.envs]
         self._obs: list[dict] = [{} for _ in range(num_envs)]
         self._teacher = [-1] * num_envs
+        self._gt_mask: list[np.ndarray | None] = [None] * num_envs
+
+    def _keep(self, i: int, obs: dict, info: dict) -> None:
+        self._obs[i], self._teacher[i] = obs, int(info.get("teacher_action", -1))
+        self._gt_mask[i] = info.get("gt_goal_mask")
 
     def reset(self) -> dict[str, np.ndarray]:
         for i, env in enumerate(self.envs):
-            obs, info = env.reset(seed=self.seed * 1000 + i)
-            self._obs[i], self._teacher[i] = obs, int(info.get("teacher_action", -1))
-        return stack_observations(self._obs, self._teacher)
+            self._keep(i, *env.reset(seed=self.seed * 1000 + i))
+        return stack_observations(self._obs, self._teacher, self._gt_mask)
 
     def step(self, actions: np.ndarray):
         rewards = np.zeros(self.num_envs, dtype=np.float32)
@@ -59,13 +73,11 @@ class InProcessEnvs:
             if dones[i]:
                 info = {**info, "episode": {"success": float(info["success"]), "spl": float(info["spl"]),
                                             "collisions": float(info["collisions"])}}
-                obs, reset_info = env.reset()
-                self._teacher[i] = int(reset_info.get("teacher_action", -1))
+                self._keep(i, *env.reset())
             else:
-                self._teacher[i] = int(info.get("teacher_action", -1))
-            self._obs[i] = obs
+                self._keep(i, obs, info)
             infos.append(info)
-        return stack_observations(self._obs, self._teacher), rewards, dones, infos
+        return stack_observations(self._obs, self._teacher, self._gt_mask), rewards, dones, infos
 
     def close(self) -> None:
         for env in self.envs:
@@ -91,17 +103,21 @@ class WorkerEnvs:
     A worker that died and was restarted ends its episode without statistics (not counted).
     """
 
-    def __init__(self, env_config, num_envs: int, seed: int):
+    def __init__(self, env_config, num_envs: int, seed: int, wrap=None):
         from ovnav.nav.vector_env import VectorObjectNavEnv
 
         self.num_envs = num_envs
-        self.venv = VectorObjectNavEnv(env_config, num_envs, seed=seed)
+        self.venv = VectorObjectNavEnv(env_config, num_envs, seed=seed, wrap=wrap)
 
     @staticmethod
     def _batch(obs: dict[str, np.ndarray], infos: list[dict]) -> dict[str, np.ndarray]:
         from ovnav.nav.vector_env import teacher_actions
 
-        return {**{key: obs[key] for key in BATCHED_KEYS}, "teacher_action": teacher_actions(infos)}
+        batch = {**{key: obs[key] for key in BATCHED_KEYS}, "teacher_action": teacher_actions(infos)}
+        gt_masks = [info.get("gt_goal_mask") for info in infos]
+        if all(m is not None for m in gt_masks):
+            batch["seg_target"] = np.stack(gt_masks)
+        return batch
 
     def reset(self) -> dict[str, np.ndarray]:
         obs, infos = self.venv.reset()
@@ -123,8 +139,8 @@ class WorkerEnvs:
         self.venv.close()
 
 
-def make_training_envs(env_config, num_envs: int, seed: int, in_process: bool = False):
+def make_training_envs(env_config, num_envs: int, seed: int, in_process: bool = False, wrap=None):
     """The batched envs of one rank: worker processes (default) or all in this process."""
     if in_process:
-        return InProcessEnvs(env_config, num_envs, seed)
-    return WorkerEnvs(env_config, num_envs, seed)
+        return InProcessEnvs(env_config, num_envs, seed, wrap)
+    return WorkerEnvs(env_config, num_envs, seed, wrap)

@@ -164,14 +164,14 @@ def write_table(results: dict, path: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ovnav.learning.train_cli import _image_size
+    from ovnav.sim.camera import parse_image_size
 
     for f in [args.train_episodes, *args.eval_episodes]:
         if not f.exists():
             raise UserError(f"{f}: no such episode file; make it with 'platform episodes generate'")
     if args.seeds < 1:
         raise UserError(f"--seeds {args.seeds}: need at least 1 (3 for the paper's t-tests)")
-    image_size = _image_size(args.image_size)
+    image_size = parse_image_size(args.image_size)
     args.out.mkdir(parents=True, exist_ok=True)
     splits = [f.name.split(".")[0] for f in args.eval_episodes]
     per_seed: dict[str, list[dict]] = {}

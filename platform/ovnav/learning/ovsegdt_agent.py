@@ -41,6 +41,13 @@ class OVSegDTAgent:
             self.policy_config.image_encoder, encoder_weights, self.policy_config.image_px)
         self.encoder.network.to(self.device)
         self.num_actions = self.policy_config.n_actions
+        self.mask_encoder_frozen = False
+
+    def freeze_mask_encoder(self) -> None:
+        """Fine-tuning on predicted masks (method.md): the goal-mask encoder keeps its weights and its
+        running normalisation statistics; call before the trainer collects the trainable parameters."""
+        self.network.goal_mask_encoder.requires_grad_(False)
+        self.mask_encoder_frozen = True
 
     def frame_inputs(self, obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
         cfg = self.policy_config
@@ -72,6 +79,8 @@ class OVSegDTAgent:
 
     def forward_chunks(self, inputs, position_ids, valid):
         d = self.device
+        if self.mask_encoder_frozen:
+            self.network.goal_mask_encoder.eval()  # no running-statistics updates during the update pass
         out = self.network(inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d),
                            inputs["mask"].to(d), position_ids.to(d), valid.to(d), with_seg=True)
         v = valid.to(d)

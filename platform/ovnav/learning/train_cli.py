@@ -3,7 +3,9 @@
     platform train --algo ealm --config cpu-small --envs 4 --steps 200000 --episodes train.json.gz --out runs/ealm
     platform train --out runs/ealm --resume                  # continue exactly where the last checkpoint left off
     torchrun --nproc-per-node 2 -m ovnav train ...           # DDP: each rank its own envs, rank 0 writes
-                                                             # (or the real script: $(which platform))
+    platform train --algo ppo --init policies/ovsegdt --segmenter embedded --lr 1.5e-5 --out runs/ft
+                                                             # fine-tune on predicted masks (GT still drives
+                                                             # r_sem and L_seg; the mask encoder is frozen)
 
 The run directory holds ``config.json`` (the resolved config), ``metrics.csv`` and TensorBoard
 events (``tb/``), ``checkpoint.pt`` (every --checkpoint-every updates and at exit, atomic) and, at
@@ -17,6 +19,8 @@ from pathlib import Path
 
 from ovnav.console import emit
 from ovnav.errors import UserError
+from ovnav.perception.predicted_masks import add_segmenter_arguments
+from ovnav.sim.camera import parse_image_size
 from ovnav.learning.config import (ALGOS, HelpFormatter, TrainConfig, add_config_arguments, config_overrides,
                                    load_config, save_config)
 
@@ -48,19 +52,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads per rank")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_segmenter_arguments(parser)
     add_config_arguments(parser, skip=("algo", "num_envs", "total_steps"))
-
-
-def _image_size(text: str | None) -> tuple[int, int] | None:
-    if text is None:
-        return None
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError as err:
-        raise UserError(f"--image-size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 180x320") from err
-    if w < 16 or h < 16:
-        raise UserError(f"--image-size {text!r}: both sides must be at least 16 pixels")
-    return w, h
 
 
 def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
@@ -83,11 +76,29 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "scenes": args.scenes,
         "n_episodes": args.n_episodes,
         "camera": args.camera,
-        "image_size_px": list(_image_size(args.image_size) or []) or None,
+        "image_size_px": list(parse_image_size(args.image_size) or []) or None,
         "teacher": args.teacher,
         "init": str(args.init) if args.init else None,
+        "segmenter": args.segmenter,
+        "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None,
+        "segmenter_thresholds": str(args.segmenter_thresholds) if args.segmenter_thresholds else None,
+        "lighting_seed": args.lighting_seed,
     }
     return config, settings
+
+
+def env_wrapper(settings: dict):
+    """The picklable per-env wrapper of a run's predicted-mask and lighting settings (None: plain envs)."""
+    if settings.get("segmenter") in (None, "gt") and settings.get("lighting_seed") is None:
+        return None
+    import functools
+
+    from ovnav.perception.predicted_masks import wrap_env
+
+    return functools.partial(wrap_env, segmenter=settings.get("segmenter"),
+                             weights=settings.get("segmenter_weights"),
+                             thresholds=settings.get("segmenter_thresholds"),
+                             lighting_seed=settings.get("lighting_seed"))
 
 
 def _episodes_file(settings: dict, run_dir: Path, seed: int, is_main: bool) -> Path:
@@ -130,6 +141,8 @@ def run(args: argparse.Namespace) -> int:
             from ovnav.policy.checkpoint import load_checkpoint
 
             agent.network.load_state_dict(load_checkpoint(settings["init"]).model.state_dict())
+        if settings.get("segmenter") not in (None, "gt"):
+            agent.freeze_mask_encoder()
         if ctx.is_main:
             save_config(config, args.out / CONFIG_JSON, {
                 **settings, "policy_config": agent.policy_config.to_dict(), "world_size": ctx.world_size,
@@ -138,9 +151,11 @@ def run(args: argparse.Namespace) -> int:
         env_config = env_config_for(episodes, settings["camera"], tuple(size) if size else None, settings["teacher"],
                                     agent.policy_config.text_encoder)
         envs = make_training_envs(env_config, config.num_envs, seed=config.seed + 7919 * ctx.rank,
-                                  in_process=args.in_process)
+                                  in_process=args.in_process, wrap=env_wrapper(settings))
         try:
-            meta = {"data": f"episodes {episodes} ({settings['camera']} camera, teacher {settings['teacher']})",
+            masks = settings.get("segmenter") or "gt"
+            meta = {"data": f"episodes {episodes} ({settings['camera']} camera, teacher {settings['teacher']}, "
+                            f"{masks} goal masks)",
                     "run_dir": str(args.out), "ealm_lambda_mode": config.ealm_lambda_mode}
             trainer = Trainer(config, agent, envs, args.out, ctx, resume=args.resume,
                               progress=not args.no_progress, policy_metadata=meta)

@@ -18,6 +18,7 @@ from ovnav.nav.env import EnvConfig
 from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
 from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
+from ovnav.sim.camera import parse_image_size
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,6 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n", type=int, default=None, help="evaluate the first N episodes (default: all)")
     parser.add_argument("--seeds", type=int, default=1, help="number of seeds (0..K-1)")
     parser.add_argument("--camera", default="ovon", help="camera profile")
+    parser.add_argument("--image-size", default=None, metavar="WxH",
+                        help="render at W x H pixels instead of the profile's (same FOV), e.g. 90x160: "
+                             "a policy squashes frames to its own input size, so it sees nearly the same input")
     parser.add_argument("--text-encoder", default="minilm",
                         help="goal text encoder for teachers (a checkpoint uses the one it was trained with)")
     parser.add_argument("--json", dest="json_out", default=None, help="write the full result here")
@@ -54,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         episodes = episodes[: args.n]
     seeds = list(range(max(1, args.seeds)))
     config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps,
-                       text_encoder=args.text_encoder)
+                       text_encoder=args.text_encoder, image_size_px=parse_image_size(args.image_size))
     with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
@@ -70,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         pictures_dir = Path(args.pictures_dir) if args.pictures_dir else out.with_name(out.stem + "_topdown")
         written = save_pictures(result, episodes, pictures_dir) if args.pictures else []
         doc = {"policy": args.policy, "episodes_file": args.episodes, "camera": args.camera,
+               "image_size": args.image_size,
                "segmenter": args.segmenter or "gt", "lighting_seed": args.lighting_seed,
                "summary": summary, "pictures": [str(p) for p in written],
                "episodes": [r.to_dict() for r in result.results]}

@@ -15,6 +15,10 @@ A worker that dies (crash, kill, a step over ``step_timeout_s``) is restarted wi
 env's slot reports ``truncated=True`` and ``infos[i]["worker_restarted"] = "<reason>"`` while the other
 envs go on; ``restart_log`` keeps every event. Workers ignore SIGINT, so Ctrl-C reaches only the main
 process, whose ``close()`` (also on leaving the ``with`` block) stops them all.
+
+``wrap`` (a picklable callable, e.g. ``functools.partial(perception.predicted_masks.wrap_env,
+segmenter="embedded")``) is applied to each worker's env inside the worker, so a segmenter or an
+observation transform runs where the frames are rendered.
 """
 
 import multiprocessing as mp
@@ -23,19 +27,26 @@ import sys
 import time
 import traceback
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
+import gymnasium as gym
 import numpy as np
 
 from ovnav.nav.env import EnvConfig, ObjectNavEnv, embed_goal_texts
 from ovnav.nav.episodes import load
 
 
-def _worker(conn, config: EnvConfig, goal_embeddings: dict, world_seed: int) -> None:
+EnvWrapper = Callable[[gym.Env], gym.Env]
+"""Turns a worker's ``ObjectNavEnv`` into the env that is stepped (must pickle: it crosses to the worker)."""
+
+
+def _worker(conn, config: EnvConfig, goal_embeddings: dict, world_seed: int, wrap: EnvWrapper | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     env = None
     try:
         env = ObjectNavEnv(config, goal_embeddings=goal_embeddings, world_seed=world_seed)
+        if wrap is not None:
+            env = wrap(env)
         while True:
             command, arg = conn.recv()
             if command == "reset":
@@ -95,13 +106,14 @@ class VectorObjectNavEnv:
 
     def __init__(self, config: EnvConfig, n_envs: int, seed: int = 0,
                  goal_embeddings: dict[str, np.ndarray] | None = None, step_timeout_s: float = 300.0,
-                 start_method: str = "spawn"):
+                 start_method: str = "spawn", wrap: EnvWrapper | None = None):
         if n_envs < 1:
             raise ValueError(f"n_envs must be at least 1, got {n_envs}")
         self.config = config
         self.n_envs = n_envs
         self.seed = seed
         self.step_timeout_s = step_timeout_s
+        self.wrap = wrap
         self.goal_embeddings = goal_embeddings or embed_goal_texts(
             [e.goal_text for e in load(config.episodes)], config.text_encoder)
         self._ctx = mp.get_context(start_method)
@@ -117,7 +129,7 @@ class VectorObjectNavEnv:
     def _start(self, i: int) -> None:
         parent, child = self._ctx.Pipe()
         world_seed = self.seed + i + 10_000 * self._starts[i]
-        proc = self._ctx.Process(target=_worker, args=(child, self.config, self.goal_embeddings, world_seed),
+        proc = self._ctx.Process(target=_worker, args=(child, self.config, self.goal_embeddings, world_seed, self.wrap),
                                  name=f"ovnav-env-{i}", daemon=True)
         proc.start()
         child.close()

@@ -58,3 +58,16 @@ def profile(name: str) -> CameraProfile:
     if name not in PROFILES:
         raise UserError(f"unknown camera profile {name!r}; choose one of: {', '.join(PROFILES)}")
     return PROFILES[name]
+
+
+def parse_image_size(text: str | None) -> tuple[int, int] | None:
+    """``--image-size WxH`` -> (width, height) pixels; None stays None (the profile's own size)."""
+    if text is None:
+        return None
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError as err:
+        raise UserError(f"--image-size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 180x320") from err
+    if w < 16 or h < 16:
+        raise UserError(f"--image-size {text!r}: both sides must be at least 16 pixels")
+    return w, h
