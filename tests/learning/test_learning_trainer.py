@@ -132,3 +132,22 @@ def test_two_gloo_ranks_keep_identical_parameters(tmp_path):
     assert not torch.equal(p0, initial)
     assert read_metrics(tmp_path)["critic_only"] == [0.0, 1.0]
     assert ckpt.read_checkpoint(tmp_path / "checkpoint.pt")["counters"]["world_size"] == 2
+
+
+def test_teacher_driven_steps_follow_the_beta_schedule(tmp_path):
+    """With beta 1 decaying to 0 over 2 updates, the first rollout executes only teacher labels and
+    the third none of them forcibly (the untrained student then disagrees with the teacher)."""
+    config = _config(algo="dagger", total_steps=4 * 16 * 3, teacher_drive_prob=1.0, teacher_drive_steps=4 * 16 * 2,
+                     lr=1e-9)
+    trainer = _trainer(tmp_path, config)
+    agreement = []
+    for _ in range(3):
+        trainer._finished = []
+        trainer._collect()
+        s = trainer.storage
+        agreement.append(float((s.actions == s.teacher_actions).float().mean()))
+        trainer._after_update(trainer._learn(), 1.0)
+    assert agreement[0] == 1.0
+    assert agreement[1] < 1.0 and agreement[2] < 0.8, agreement
+    assert trainer.teacher_drive_prob() == 0.0
+    assert read_metrics(tmp_path)["teacher_drive_prob"][:2] == [0.5, 0.0]

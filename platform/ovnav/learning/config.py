@@ -89,6 +89,13 @@ class TrainConfig:
     dagrl_critic_warmup_updates: int = 10
     """dagrl: updates after the switch that train only the critic"""
 
+    teacher_drive_prob: float = 0.0
+    """DAgger's beta mixture (Ross et al. 2011): probability that an env executes the teacher's label
+    instead of the student's sampled action, decaying linearly to 0 over teacher_drive_steps; 0 = the
+    paper (the student always drives). Early on it shows the student whole successful episodes."""
+    teacher_drive_steps: int = 0
+    """env steps over which teacher_drive_prob decays linearly to 0 (0 = constant)"""
+
     context_length: int = 100
     """longest training chunk in steps (Table A: context 100)"""
     max_positions: int = 500
@@ -114,6 +121,8 @@ class TrainConfig:
             (0.0 <= self.ealm_ema_decay < 1.0, "ealm_ema_decay", "must be in [0, 1)"),
             (self.switch_end_steps > self.switch_start_steps, "switch_end_steps", "must exceed switch_start_steps"),
             (self.num_envs >= 1, "num_envs", "must be >= 1"),
+            (0.0 <= self.teacher_drive_prob <= 1.0, "teacher_drive_prob", "must be in [0, 1]"),
+            (self.teacher_drive_steps >= 0, "teacher_drive_steps", "must be >= 0"),
             (self.rollout_steps >= 1, "rollout_steps", "must be >= 1"),
             (self.num_minibatches >= 1, "num_minibatches", "must be >= 1"),
             (self.ppo_epochs >= 1, "ppo_epochs", "must be >= 1"),

@@ -116,6 +116,11 @@ class Trainer:
         for _ in range(self.config.rollout_steps):
             dist = torch.distributions.Categorical(logits=self.pending_logits)
             actions = dist.sample()
+            beta = self.teacher_drive_prob()
+            if beta > 0.0:  # DAgger's beta mixture: the teacher drives some steps (its label is the action)
+                teacher = self.pending_teacher
+                drive = (torch.rand(teacher.shape, generator=self.generator) < beta) & (teacher >= 0)
+                actions = torch.where(drive, teacher, actions)
             log_probs = dist.log_prob(actions)
             t0 = time.perf_counter()
             obs, rewards, dones, infos = self.venv.step(actions.numpy())
@@ -135,6 +140,13 @@ class Trainer:
                 return False
         self.storage.last_value = self.pending_values.clone()
         return True
+
+    def teacher_drive_prob(self) -> float:
+        """DAgger's beta at the current env step: ``teacher_drive_prob`` decayed linearly to 0."""
+        cfg = self.config
+        if cfg.teacher_drive_steps <= 0:
+            return cfg.teacher_drive_prob
+        return cfg.teacher_drive_prob * max(0.0, 1.0 - self.env_steps / cfg.teacher_drive_steps)
 
     # ---- the loop -----------------------------------------------------------------------------------
     def train(self) -> dict[str, Any]:
@@ -193,6 +205,7 @@ class Trainer:
         self.update += 1
         self.env_steps += self.steps_per_update
         values = {**self.window.summary(), **stats, "steps_per_s": self.steps_per_update / max(wall_s, 1e-9),
+                  "teacher_drive_prob": self.teacher_drive_prob(),
                   "ealm_mode": float(self.config.ealm_lambda_mode == "ema")}
         if self.logger is not None:
             self.logger.log(self.update, self.env_steps, values)
