@@ -15,12 +15,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from ovnav.errors import UserError
-from ovnav.paths import POLICIES_DIR
+from ovnav.paths import DEFAULT_POLICY, resolve_policy_path
 from ovnav.sim.actions import Action
-
-DEFAULT_POLICY = "ovsegdt"
-"""The shipped policy under ``policies/``."""
-
 
 @dataclass(frozen=True)
 class Decision:
@@ -132,20 +128,6 @@ class CheckpointPolicy:
     def act(self, obs: dict[str, Any]) -> Decision:
         action, probs, value = self.policy.decide(obs)
         return Decision(Action(action), probs, value)
-
-
-def resolve_policy_path(name: str) -> Path:
-    """A policy directory from a path or the name of a shipped policy under ``policies/``."""
-    path = Path(name)
-    if path.is_dir():
-        return path
-    shipped = POLICIES_DIR / name
-    if shipped.is_dir():
-        return shipped
-    available = sorted(p.parent.name for p in POLICIES_DIR.glob("*/model.safetensors")) if POLICIES_DIR.is_dir() else []
-    raise UserError(f"--policy {name!r}: no such directory and no shipped policy of that name "
-                    f"(shipped: {', '.join(available) or 'none yet'}); pass a 'platform train' run's policy/ "
-                    "directory, or --policy expert in sim")
 
 
 def build_policy(name: str | None, robot, seed: int = 0) -> NavPolicy:

@@ -17,12 +17,15 @@ from ovnav.nav import episodes as episode_io
 from ovnav.nav.env import EnvConfig
 from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
+from ovnav.paths import DEFAULT_POLICY
 from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
 from ovnav.sim.camera import parse_image_size
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--policy", required=True, help="expert, shortest-path, random or a checkpoint path")
+    parser.add_argument("--policy", default=DEFAULT_POLICY,
+                        help="expert, shortest-path, random, a checkpoint path or a shipped policy's name "
+                             f"(default: {DEFAULT_POLICY}, the one in policies/)")
     parser.add_argument("--episodes", required=True, help="episode file (platform episodes generate)")
     parser.add_argument("--n", type=int, default=None, help="evaluate the first N episodes (default: all)")
     parser.add_argument("--seeds", type=int, default=1, help="number of seeds (0..K-1)")

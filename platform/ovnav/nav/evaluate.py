@@ -19,6 +19,7 @@ from ovnav.nav.env import EnvConfig, ObjectNavEnv
 from ovnav.nav.episodes import Episode
 from ovnav.nav.metrics import EpisodeResult
 from ovnav.nav.teachers import TEACHERS, build_teacher
+from ovnav.paths import resolve_policy_path
 
 CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
 """``load_navigation_policy(path, seed) -> policy`` with ``reset()`` and ``act(obs, env) -> int``."""
@@ -49,12 +50,14 @@ class TeacherPolicy:
 
 
 def load_policy(spec: str, seed: int) -> Policy:
-    """A teacher name (``expert``, ``shortest-path``, ``random``) or a checkpoint path."""
+    """A teacher name (``expert``, ``shortest-path``, ``random``), a checkpoint path or the name of a
+    shipped policy under ``policies/`` (``ovsegdt``)."""
     if spec in TEACHERS:
         return TeacherPolicy(spec, seed)
-    path = Path(spec)
-    if not path.exists():
-        raise UserError(f"--policy {spec!r} is neither a teacher ({', '.join(TEACHERS)}) nor an existing checkpoint")
+    try:
+        path = resolve_policy_path(spec)
+    except UserError as err:
+        raise UserError(f"{err}; teachers: {', '.join(TEACHERS)}") from None
     module_name, func = CHECKPOINT_HOOK.split(":")
     try:
         module = __import__(module_name, fromlist=[func])
