@@ -1,4 +1,6 @@
-"""Run the paper's comparisons: EALM against the baselines over seeds, with t-tests and the observation ablation.
+"""Run the paper's comparisons: EALM against the baselines over seeds, with t-tests and the observation
+ablation (``ealm-vs-baselines``), and navigation on predicted masks (``predicted-masks``, appendix Table H;
+``ovnav.perception.robustness_experiment``).
 
     platform experiment ealm-vs-baselines --train-episodes train.json.gz \\
         --eval-episodes val_seen.json.gz val_unseen.json.gz --seeds 3 --steps 200000 --envs 4 --out exp/
@@ -52,6 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="extra option passed to every 'platform train' (repeat; e.g. --train-arg=--in-process)")
     p.add_argument("--out", type=Path, required=True, help="experiment folder")
     p.add_argument("--json", action="store_true", help="print results.json instead of the table")
+    from ovnav.perception import robustness_experiment
+
+    robustness_experiment.add_arguments(sub.add_parser(
+        "predicted-masks", formatter_class=HelpFormatter,
+        help="Table H analog: SR, FPR, FNR on predicted masks (uncalibrated, calibrated, fine-tuned, + lighting)",
+        description=robustness_experiment.__doc__))
 
 
 def _switch_args(algo: str, steps: int) -> list[str]:
@@ -164,6 +172,10 @@ def write_table(results: dict, path: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.experiment == "predicted-masks":
+        from ovnav.perception import robustness_experiment
+
+        return robustness_experiment.run(args)
     from ovnav.sim.camera import parse_image_size
 
     for f in [args.train_episodes, *args.eval_episodes]:

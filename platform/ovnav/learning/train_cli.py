@@ -71,7 +71,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         raise UserError(f"{args.out} already holds a run; pass --resume to continue it or choose another --out")
     config = TrainConfig.from_dict({**TrainConfig(num_envs=40).to_dict(), **overrides}, source="command line")
     settings = {
-        "policy": getattr(args, "config", None) or "cpu-small",
+        "policy": getattr(args, "config", None) or (None if args.init else "cpu-small"),
         "episodes": str(args.episodes) if args.episodes else None,
         "scenes": args.scenes,
         "n_episodes": args.n_episodes,
@@ -99,6 +99,23 @@ def env_wrapper(settings: dict):
                              weights=settings.get("segmenter_weights"),
                              thresholds=settings.get("segmenter_thresholds"),
                              lighting_seed=settings.get("lighting_seed"))
+
+
+def policy_config_of(settings: dict):
+    """The network to train: the saved one on --resume, else the --init checkpoint's (a --config
+    given with it must agree), else the --config preset."""
+    from ovnav.policy.checkpoint import load_checkpoint
+    from ovnav.policy.config import config_from_dict, preset
+
+    if settings.get("policy_config"):
+        return config_from_dict(settings["policy_config"], source="the run's config.json")
+    if not settings.get("init"):
+        return preset(settings["policy"])
+    init_config = load_checkpoint(settings["init"]).config
+    if settings.get("policy") and preset(settings["policy"]) != init_config:
+        raise UserError(f"--config {settings['policy']} differs from the network of --init {settings['init']}; "
+                        "drop --config to fine-tune the checkpoint's own network")
+    return init_config
 
 
 def _episodes_file(settings: dict, run_dir: Path, seed: int, is_main: bool) -> Path:
@@ -136,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
         settings["episodes_used"] = str(episodes)
         agent_seed = config.seed
         torch.manual_seed(agent_seed)
-        agent = OVSegDTAgent(settings["policy"], encoder_weights=args.encoder_weights, device=ctx.device)
+        agent = OVSegDTAgent(policy_config_of(settings), encoder_weights=args.encoder_weights, device=ctx.device)
         if settings.get("init") and not args.resume:
             from ovnav.policy.checkpoint import load_checkpoint
 

@@ -133,10 +133,17 @@ def save_thresholds(
     return path
 
 
+UNCALIBRATED = "none"
+"""The thresholds 'path' that means: no per-category calibration (``--segmenter-thresholds none``)."""
+
+
 def load_thresholds(segmenter: str, path: str | Path | None, default: float):
-    """The ``Thresholds`` of ``path`` (or the segmenter's default file when it exists; else uncalibrated)."""
+    """The ``Thresholds`` of ``path`` (or the segmenter's default file when it exists; else uncalibrated).
+    ``path`` ``"none"`` asks for the uncalibrated segmenter (``default`` for every category)."""
     from ovnav.perception.segmenter import Thresholds
 
+    if path is not None and str(path).lower() == UNCALIBRATED:
+        return Thresholds(default, {})
     if path is None:
         path = default_thresholds_path(segmenter)
         if not path.is_file():

@@ -1,0 +1,47 @@
+"""``platform experiment predicted-masks`` end to end at toy scale: every Table H variant is evaluated
+per seed, the fine-tuning runs train on predicted masks from the given policy, and the table has t-tests."""
+
+import json
+import math
+
+import pytest
+
+from ovnav.cli import main
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.generate import GenerateConfig, generate
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    root = tmp_path_factory.mktemp("table_h")
+    train = episode_io.save(root / "train.json.gz", generate(["studio"], GenerateConfig(split="train", n=2, seed=0)),
+                            "train")
+    val = episode_io.save(root / "val.json.gz", generate(["studio"], GenerateConfig(split="val_seen", n=1, seed=1)),
+                          "val_seen")
+    assert main(["policy", "init", "--config", "tiny", "--out", str(root / "tiny")]) == 0
+    return root, train, val
+
+
+def test_every_variant_per_seed_with_t_tests(files):
+    root, train, val = files
+    out = root / "exp"
+    argv = ["experiment", "predicted-masks", "--policy", str(root / "tiny"), "--segmenter", "embedded",
+            "--train-episodes", str(train), "--episodes", str(val), "--seeds", "2", "--finetune-steps", "4",
+            "--envs", "1", "--eval-n", "1", "--max-steps", "4", "--image-size", "64x112",
+            "--train-arg=--in-process", "--train-arg=--rollout-steps=4", "--out", str(out)]
+    assert main(argv) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert list(results["per_seed"]) == ["uncalibrated", "calibrated", "fine-tuned", "fine-tuned+lighting"]
+    for seeds in results["per_seed"].values():
+        assert len(seeds) == 2
+        for s in seeds:  # a rate is NaN when its denominator is empty (e.g. no frame showed the goal)
+            assert all(math.isnan(s[k]) or 0.0 <= s[k] <= 1.0 for k in ("sr", "fpr", "fnr"))
+    assert {r["pair"] for r in results["t_tests"]} == {
+        "calibrated>uncalibrated", "fine-tuned>calibrated", "fine-tuned+lighting>fine-tuned"}
+    for name in ("ft-s0", "ft-s1", "ft-lighting-s0", "ft-lighting-s1"):
+        metadata = json.loads((out / "runs" / name / "policy" / "metadata.json").read_text())
+        assert metadata["algorithm"] == "ppo" and "embedded goal masks" in metadata["data"]
+    saved = json.loads((out / "runs" / "ft-lighting-s1" / "config.json").read_text())
+    assert saved["lighting_seed"] == 1 and saved["init"] == str(root / "tiny")
+    assert saved["policy_config"]["d_model"] == 32  # the --init network (tiny), not the default preset
+    assert "| fine-tuned+lighting |" in (out / "table.md").read_text()
