@@ -61,6 +61,9 @@ def test_every_algorithm_trains_and_logs_its_terms(tmp_path, algo):
                 "train/success", "train/spl", "train/collisions", "steps_per_s", "entropy_ema"):
         assert key in m, key
     assert m["lr"][1] < m["lr"][0]  # linear decay
+    shares = [m[f"time/{k}_share"] for k in ("env", "inference", "update")]
+    for update in range(2):  # where each update's wall time went: parts of a whole
+        assert all(0.0 < s[update] < 1.0 for s in shares) and sum(s[update] for s in shares) <= 1.0 + 1e-6
 
 
 def _params(trainer: Trainer) -> torch.Tensor:

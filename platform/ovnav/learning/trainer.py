@@ -159,11 +159,15 @@ class Trainer:
                 self._snapshot = self._checkpoint_payload(self._local_state())
             while self.update < self.num_updates:
                 t_start = time.perf_counter()
+                timings_before = dict(self.timings)
                 self._finished: list[tuple[float, float, float]] = []
                 if not self._collect():
                     break
                 stats = self._learn()
-                last = self._after_update(stats, time.perf_counter() - t_start)
+                wall_s = time.perf_counter() - t_start
+                stats.update({f"time/{k[:-2]}_share": (v - timings_before[k]) / max(wall_s, 1e-9)
+                              for k, v in self.timings.items()})
+                last = self._after_update(stats, wall_s)
                 if bar is not None:
                     bar.update(self.steps_per_update)
                     bar.set_postfix(sr=f"{last['train/success']:.2f}", lam=f"{last['lambda']:.2f}", refresh=False)
