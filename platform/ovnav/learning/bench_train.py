@@ -23,10 +23,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = HelpFormatter
     parser.add_argument("--config", default="cpu-small", help="policy preset")
     parser.add_argument("--scene", default="studio", help="scene to generate the episodes in")
-    parser.add_argument("--envs", type=int, default=2, help="envs (in this process)")
+    parser.add_argument("--envs", type=int, default=4, help="envs (in this process; the shipped recipe: 4 per rank)")
     parser.add_argument("--rollout-steps", type=int, default=50, help="steps per env per update")
     parser.add_argument("--updates", type=int, default=2, help="training updates to time (after one warm-up)")
-    parser.add_argument("--image-size", default="180x320", metavar="WxH", help="render size")
+    parser.add_argument("--image-size", default="90x160", metavar="WxH", help="render size (the shipped recipe)")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     parser.add_argument("--json", action="store_true", help="print JSON")
 
