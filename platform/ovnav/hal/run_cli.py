@@ -211,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
     except Terminated:
         sys.stderr.write("terminated: the robot was sent a zero twist\n")
         return 143
-    summary = result.summary()
+    summary = {"policy": policy.name, **result.summary()}
     if agreement is not None:
         summary["agreement"] = agreement.report()
     if args.record is not None:
