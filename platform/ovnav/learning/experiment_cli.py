@@ -70,21 +70,27 @@ def _switch_args(algo: str, steps: int) -> list[str]:
     return []
 
 
-def train_run(args: argparse.Namespace, algo: str, seed: int) -> Path:
-    """Train (or finish) one run; returns its directory."""
-    run_dir = args.out / "runs" / f"{algo}-s{seed}"
+def run_training(train_args: list[str], run_dir: Path, what: str) -> Path:
+    """``platform train TRAIN_ARGS --out RUN_DIR`` in a subprocess, resumed when RUN_DIR holds a
+    checkpoint and skipped when it holds a finished policy; returns RUN_DIR."""
     if (run_dir / "policy").is_dir():
         return run_dir
-    cmd = [sys.executable, "-m", "ovnav", "train", "--algo", algo, "--config", args.config, "--seed", str(seed),
-           "--steps", str(args.steps), "--envs", str(args.envs), "--episodes", str(args.train_episodes),
-           "--out", str(run_dir), "--no-progress", *_switch_args(algo, args.steps), *args.train_arg]
-    if args.image_size:
-        cmd += ["--image-size", args.image_size]
+    cmd = [sys.executable, "-m", "ovnav", "train", *train_args, "--out", str(run_dir), "--no-progress"]
     if (run_dir / "checkpoint.pt").exists():
         cmd.append("--resume")
     if subprocess.run(cmd).returncode != 0:
-        raise UserError(f"training {algo} seed {seed} failed; see the output above (command: {' '.join(cmd)})")
+        raise UserError(f"training {what} failed; see the output above (command: {' '.join(cmd)})")
     return run_dir
+
+
+def train_run(args: argparse.Namespace, algo: str, seed: int) -> Path:
+    """Train (or finish) one run; returns its directory."""
+    train_args = ["--algo", algo, "--config", args.config, "--seed", str(seed), "--steps", str(args.steps),
+                  "--envs", str(args.envs), "--episodes", str(args.train_episodes),
+                  *_switch_args(algo, args.steps), *args.train_arg]
+    if args.image_size:
+        train_args += ["--image-size", args.image_size]
+    return run_training(train_args, args.out / "runs" / f"{algo}-s{seed}", f"{algo} seed {seed}")
 
 
 class AblatedObservation:

@@ -21,8 +21,6 @@ their spread may be zero; the fine-tuned variants vary by training seed. ``resul
 
 import argparse
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -62,13 +60,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def finetune(args: argparse.Namespace, policy: Path, seed: int, lighting: bool) -> Path:
     """One PPO fine-tuning run on predicted masks (resumed if interrupted); returns its policy dir."""
-    run_dir = args.out / "runs" / (f"ft-lighting-s{seed}" if lighting else f"ft-s{seed}")
-    if (run_dir / "policy").is_dir():
-        return run_dir / "policy"
-    cmd = [sys.executable, "-m", "ovnav", "train", "--algo", "ppo", "--init", str(policy), "--seed", str(seed),
-           "--steps", str(args.finetune_steps), "--envs", str(args.envs), "--lr", str(args.finetune_lr),
-           "--episodes", str(args.train_episodes), "--segmenter", args.segmenter, "--out", str(run_dir),
-           "--no-progress", *args.train_arg]
+    from ovnav.learning.experiment_cli import run_training
+
+    name = f"ft-lighting-s{seed}" if lighting else f"ft-s{seed}"
+    cmd = ["--algo", "ppo", "--init", str(policy), "--seed", str(seed), "--steps", str(args.finetune_steps),
+           "--envs", str(args.envs), "--lr", str(args.finetune_lr), "--episodes", str(args.train_episodes),
+           "--segmenter", args.segmenter, *args.train_arg]
     if args.thresholds:
         cmd += ["--segmenter-thresholds", str(args.thresholds)]
     if args.segmenter_weights:
@@ -77,11 +74,7 @@ def finetune(args: argparse.Namespace, policy: Path, seed: int, lighting: bool) 
         cmd += ["--lighting-seed", str(seed)]
     if args.image_size:
         cmd += ["--image-size", args.image_size]
-    if (run_dir / "checkpoint.pt").exists():
-        cmd.append("--resume")
-    if subprocess.run(cmd).returncode != 0:
-        raise UserError(f"fine-tuning seed {seed} failed; see the output above (command: {' '.join(cmd)})")
-    return run_dir / "policy"
+    return run_training(cmd, args.out / "runs" / name, f"the fine-tuning {name}") / "policy"
 
 
 def evaluate_variant(args: argparse.Namespace, policy: Path, seed: int, thresholds: str | None,
