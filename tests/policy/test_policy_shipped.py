@@ -1,0 +1,28 @@
+"""The shipped policy (``policies/ovsegdt``): it loads without unpickling, is the cpu-small network
+its card describes, and is what ``platform run`` and ``platform eval`` use when no --policy is given."""
+
+import json
+
+from ovnav.cli import main
+from ovnav.paths import DEFAULT_POLICY, POLICIES_DIR, resolve_policy_path
+from ovnav.policy.checkpoint import load_checkpoint
+from ovnav.policy.config import preset
+
+SHIPPED = POLICIES_DIR / DEFAULT_POLICY
+
+
+def test_shipped_policy_loads_and_has_a_filled_card():
+    checkpoint = load_checkpoint(SHIPPED)
+    assert checkpoint.config == preset("cpu-small")
+    assert checkpoint.metadata["steps"] > 0 and checkpoint.metadata["algorithm"] == "ealm"
+    card = (SHIPPED / "MODEL_CARD.md").read_text(encoding="utf-8")
+    assert "val_unseen" in card and "<" not in card.replace("<=", "").replace("<-", "")  # every field filled
+    assert resolve_policy_path(DEFAULT_POLICY) == SHIPPED
+
+
+def test_platform_run_drives_with_the_shipped_policy_by_default(tmp_path, capsys):
+    assert main(["run", "--backend", "sim", "--scene", "studio", "--goal", "bed", "--max-steps", "12",
+                 "--quiet", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["policy"] == DEFAULT_POLICY
+    assert sum(summary["action_counts"].values()) >= 1
