@@ -22,7 +22,7 @@ def test_shipped_policy_loads_and_has_a_filled_card():
 
 def test_platform_run_drives_with_the_shipped_policy_by_default(tmp_path, capsys):
     assert main(["run", "--backend", "sim", "--scene", "studio", "--goal", "bed", "--max-steps", "12",
-                 "--quiet", "--json"]) == 0
+                 "--topdown", str(tmp_path / "top.png"), "--quiet", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["policy"] == DEFAULT_POLICY
     assert sum(summary["action_counts"].values()) >= 1
