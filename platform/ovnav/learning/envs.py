@@ -29,7 +29,12 @@ def stack_observations(observations: list[dict], teacher_actions: list[int],
     ``seg_target`` (N, H, W) when every env reported its GT mask (``info["gt_goal_mask"]``)."""
     batch = {key: np.stack([np.asarray(o[key]) for o in observations]) for key in BATCHED_KEYS}
     batch["teacher_action"] = np.asarray(teacher_actions, dtype=np.int64)
-    if gt_masks is not None and all(m is not None for m in gt_masks):
+    return add_seg_target(batch, gt_masks or [])
+
+
+def add_seg_target(batch: dict[str, np.ndarray], gt_masks: list[np.ndarray | None]) -> dict[str, np.ndarray]:
+    """``batch`` with ``seg_target`` (N, H, W) when every env reported its GT mask, else unchanged."""
+    if gt_masks and all(m is not None for m in gt_masks):
         batch["seg_target"] = np.stack([np.asarray(m) for m in gt_masks])
     return batch
 
@@ -114,10 +119,7 @@ class WorkerEnvs:
         from ovnav.nav.vector_env import teacher_actions
 
         batch = {**{key: obs[key] for key in BATCHED_KEYS}, "teacher_action": teacher_actions(infos)}
-        gt_masks = [info.get("gt_goal_mask") for info in infos]
-        if all(m is not None for m in gt_masks):
-            batch["seg_target"] = np.stack(gt_masks)
-        return batch
+        return add_seg_target(batch, [info.get("gt_goal_mask") for info in infos])
 
     def reset(self) -> dict[str, np.ndarray]:
         obs, infos = self.venv.reset()
