@@ -96,6 +96,13 @@ class TrainConfig:
     teacher_drive_steps: int = 0
     """env steps over which teacher_drive_prob decays linearly to 0 (0 = constant)"""
 
+    dagger_replay_steps: int = 0
+    """DAgger's aggregated dataset: keep the latest N teacher-labelled steps (cached frame inputs, about
+    16 KB a step for cpu-small) and add imitation minibatches drawn from them to every update; 0 = off
+    (the paper: each rollout is imitated once). Not checkpointed: a resumed run starts it empty."""
+    dagger_replay_minibatches: int = 0
+    """imitation minibatches from the replay per update, each the size of an on-policy minibatch"""
+
     context_length: int = 100
     """longest training chunk in steps (Table A: context 100)"""
     max_positions: int = 500
@@ -124,6 +131,10 @@ class TrainConfig:
             (0.0 <= self.teacher_drive_prob <= 1.0, "teacher_drive_prob", "must be in [0, 1]"),
             (self.teacher_drive_steps >= 0, "teacher_drive_steps", "must be >= 0"),
             (self.rollout_steps >= 1, "rollout_steps", "must be >= 1"),
+            (self.dagger_replay_steps >= 0, "dagger_replay_steps", "must be >= 0"),
+            (self.dagger_replay_minibatches >= 0, "dagger_replay_minibatches", "must be >= 0"),
+            (self.dagger_replay_minibatches == 0 or self.dagger_replay_steps > 0, "dagger_replay_minibatches",
+             "needs --dagger-replay-steps > 0 (the replay's capacity)"),
             (self.num_minibatches >= 1, "num_minibatches", "must be >= 1"),
             (self.ppo_epochs >= 1, "ppo_epochs", "must be >= 1"),
             (1 <= self.context_length <= self.max_positions, "context_length", "must be in [1, max_positions]"),

@@ -35,6 +35,7 @@ class Minibatch:
     advantages: torch.Tensor
     returns: torch.Tensor
     teacher_actions: torch.Tensor
+    teacher_driven: torch.Tensor
 
     @property
     def num_steps(self) -> int:
@@ -54,6 +55,7 @@ class RolloutStorage:
         self.rewards = torch.zeros(shape)
         self.dones = torch.zeros(shape, dtype=torch.bool)
         self.teacher_actions = torch.full(shape, -1, dtype=torch.long)
+        self.teacher_driven = torch.zeros(shape, dtype=torch.bool)
         self.episode_step = torch.zeros(shape, dtype=torch.long)
         self.last_value = torch.zeros(num_envs)
         self.step = 0
@@ -68,10 +70,13 @@ class RolloutStorage:
         rewards: torch.Tensor,
         dones: torch.Tensor,
         teacher_actions: torch.Tensor,
+        teacher_driven: torch.Tensor | None = None,
     ) -> None:
         """Store step ``self.step``: the inputs the policy acted on (N, ...), the step index of
-        each env's episode (N,), the sampled actions, their log-probs and values, the rewards and
-        done flags the env returned, and the teacher's action for the same state (-1 if none)."""
+        each env's episode (N,), the executed actions, their log-probs under the policy and values,
+        the rewards and done flags the env returned, the teacher's action for the same state (-1 if
+        none) and whether the teacher's action was executed instead of a sample (N,) bool (DAgger's
+        beta mixture; such steps are off-policy, so the PPO term skips them)."""
         t = self.step
         if t >= self.num_steps:
             raise RuntimeError("rollout storage is full; call after_update() first")
@@ -86,6 +91,7 @@ class RolloutStorage:
         self.rewards[t] = rewards
         self.dones[t] = dones
         self.teacher_actions[t] = teacher_actions
+        self.teacher_driven[t] = False if teacher_driven is None else teacher_driven
         self.step += 1
 
     def after_update(self) -> None:
@@ -132,12 +138,8 @@ class RolloutStorage:
         n_idx = torch.tensor([c.env for c in chunks]).unsqueeze(1).expand(-1, longest)  # (B, L)
         lengths = torch.tensor([c.length for c in chunks])
         valid = steps.unsqueeze(0) < lengths.unsqueeze(1)
-        if shuffle:
-            high = (max_positions - lengths + 1).clamp(min=1)
-            offsets = (torch.rand(len(chunks), generator=generator) * high).long()
-        else:
-            first = self.episode_step[t_idx[:, 0], n_idx[:, 0]]
-            offsets = torch.minimum(first, (max_positions - lengths).clamp(min=0))
+        first = self.episode_step[t_idx[:, 0], n_idx[:, 0]]
+        offsets = position_offsets(lengths, first, max_positions, shuffle, generator)
         position_ids = torch.where(valid, offsets.unsqueeze(1) + steps, 0)
 
         def pick(x: torch.Tensor) -> torch.Tensor:
@@ -153,7 +155,18 @@ class RolloutStorage:
             advantages=pick(advantages),
             returns=pick(returns),
             teacher_actions=pick(self.teacher_actions),
+            teacher_driven=pick(self.teacher_driven),
         )
+
+
+def position_offsets(lengths: torch.Tensor, first_steps: torch.Tensor, max_positions: int, shuffle: bool,
+                     generator: torch.Generator) -> torch.Tensor:
+    """(B,) first position id of each chunk: random in [0, max_positions - L] when shuffling, else
+    the chunk's first step index in its episode (kept inside the table)."""
+    if shuffle:
+        high = (max_positions - lengths + 1).clamp(min=1)
+        return (torch.rand(len(lengths), generator=generator) * high).long()
+    return torch.minimum(first_steps, (max_positions - lengths).clamp(min=0))
 
 
 def _at_least(chunks: list[Chunk], count: int) -> list[Chunk]:

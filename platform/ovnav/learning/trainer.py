@@ -27,9 +27,17 @@ from ovnav.learning import distributed as D
 from ovnav.learning.config import TrainConfig
 from ovnav.learning.gae import compute_gae, discounted_returns
 from ovnav.learning.mixing import LossMixer
+from ovnav.learning.replay import DaggerReplay
 from ovnav.learning.rollout import RolloutStorage
 from ovnav.learning.run_log import EpisodeWindow, RunLogger
-from ovnav.learning.update import ChunkForward, UpdateContext, clip_param, learning_rate, update_policy
+from ovnav.learning.update import (
+    ChunkForward,
+    UpdateContext,
+    clip_param,
+    learning_rate,
+    replay_update,
+    update_policy,
+)
 
 
 class VectorEnv(Protocol):
@@ -73,6 +81,7 @@ class Trainer:
         self.forward = module
         self.mixer = LossMixer(config)
         self.window = EpisodeWindow(config.reward_window)
+        self.replay = DaggerReplay(config.dagger_replay_steps) if config.dagger_replay_steps > 0 else None
         self.generator = torch.Generator().manual_seed(config.seed + ctx.rank)
         self.steps_per_update = ctx.world_size * n * t
         self.num_updates = math.ceil(config.total_steps / self.steps_per_update)
@@ -117,8 +126,9 @@ class Trainer:
             dist = torch.distributions.Categorical(logits=self.pending_logits)
             actions = dist.sample()
             beta = self.teacher_drive_prob()
+            teacher = self.pending_teacher
+            drive = torch.zeros(teacher.shape, dtype=torch.bool)
             if beta > 0.0:  # DAgger's beta mixture: the teacher drives some steps (its label is the action)
-                teacher = self.pending_teacher
                 drive = (torch.rand(teacher.shape, generator=self.generator) < beta) & (teacher >= 0)
                 actions = torch.where(drive, teacher, actions)
             log_probs = dist.log_prob(actions)
@@ -128,7 +138,7 @@ class Trainer:
             dones_t = torch.as_tensor(np.asarray(dones), dtype=torch.bool)
             self.storage.insert(self.pending_inputs, self.episode_step, actions, log_probs, self.pending_values,
                                 torch.as_tensor(np.asarray(rewards), dtype=torch.float32), dones_t,
-                                self.pending_teacher)
+                                teacher, drive)
             for i in np.flatnonzero(np.asarray(dones)):
                 ep = infos[i].get("episode")
                 if ep is None:  # an episode cut short by the env (e.g. a restarted worker): not counted
@@ -197,6 +207,9 @@ class Trainer:
         self.agent.network.train()
         stats = update_policy(self.forward, self.params, self.optimizer, s, advantages, returns, self.mixer, cfg,
                               context, self.generator, lambda x: D.all_reduce_mean(self.ctx, x))
+        if self.replay is not None:
+            self.replay.add_rollout(s, cfg.context_length)
+            stats.update(replay_update(self.forward, self.params, self.optimizer, self.replay, cfg, self.generator))
         self.agent.network.eval()
         s.after_update()
         self.timings["update_s"] += time.perf_counter() - t0
@@ -273,6 +286,8 @@ class Trainer:
 
     def _resume(self) -> None:
         payload = ckpt.read_checkpoint(self.run_dir / ckpt.CHECKPOINT_NAME)
+        if self.replay is not None:
+            self.notes.append("resume: the DAgger replay is not checkpointed (gigabytes); it starts empty")
         self.agent.network.load_state_dict(payload["network"])
         self.optimizer.load_state_dict(payload["optimizer"])
         self.mixer.load_state_dict(payload["mixer"])

@@ -12,6 +12,7 @@ import torch
 from ovnav.learning import losses
 from ovnav.learning.config import TrainConfig
 from ovnav.learning.mixing import LossMixer
+from ovnav.learning.replay import DaggerReplay
 from ovnav.learning.rollout import RolloutStorage
 
 
@@ -80,6 +81,7 @@ def update_policy(
             mix = mixer.mix(sample_entropy.detach(), mean_entropy, context.env_steps, context.update)
             new_log_prob = losses.log_prob(logits, mb.actions[v])
             ppo_i, ratio = losses.ppo_surrogate(new_log_prob, mb.old_log_probs[v], adv, context.clip_param)
+            ppo_i = ppo_i * ~mb.teacher_driven[v]  # a step the teacher drove was not sampled from the policy
             teacher = mb.teacher_actions[v]
             labelled = teacher >= 0
             dagger_i = losses.dagger_loss(logits, teacher.clamp(min=0)) * labelled
@@ -119,6 +121,38 @@ def update_policy(
     out["entropy_ema"] = mixer.entropy_ema if mixer.entropy_ema is not None else float("nan")
     out["lr"] = context.lr
     return out
+
+
+def replay_update(
+    forward: torch.nn.Module,
+    parameters: list[torch.nn.Parameter],
+    optimizer: torch.optim.Optimizer,
+    replay: DaggerReplay,
+    config: TrainConfig,
+    generator: torch.Generator,
+) -> dict[str, float]:
+    """``dagger_replay_minibatches`` imitation steps on chunks drawn from the aggregated replay, each
+    about one on-policy minibatch in size: loss = L_DAgger + seg_loss_coef * L_seg (the learning
+    rate is the one ``update_policy`` just set)."""
+    target = max(1, config.steps_per_update // config.num_minibatches)
+    dagger_sum = seg_sum = 0.0
+    for _ in range(config.dagger_replay_minibatches):
+        batch = replay.sample(target, config.max_positions, config.shuffle_position_ids, generator)
+        logits, values, seg_loss = forward(batch.inputs, batch.position_ids, batch.valid)
+        v = batch.valid
+        teacher = batch.teacher_actions[v]
+        labelled = teacher >= 0
+        dagger = (losses.dagger_loss(logits[v], teacher.clamp(min=0)) * labelled).sum() / labelled.sum().clamp(min=1)
+        total = dagger + config.seg_loss_coef * seg_loss + 0.0 * values[v].sum()  # DDP expects every gradient
+        optimizer.zero_grad(set_to_none=True)
+        total.backward()
+        torch.nn.utils.clip_grad_norm_(parameters, config.max_grad_norm)
+        optimizer.step()
+        dagger_sum += float(dagger.detach())
+        seg_sum += float(seg_loss.detach())
+    count = max(1, config.dagger_replay_minibatches)
+    return {"replay/dagger_loss": dagger_sum / count, "replay/seg_loss": seg_sum / count,
+            "replay/steps": float(replay.num_steps)}
 
 
 def learning_rate(config: TrainConfig, update: int, num_updates: int) -> float:
