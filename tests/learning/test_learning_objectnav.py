@@ -104,3 +104,48 @@ def test_fine_tuning_on_predicted_masks_keeps_gt_targets_and_a_frozen_mask_encod
         assert torch.equal(value, encoder_before[name]), name
     assert not torch.equal(agent.network.fusion.weight, fusion_before)
     assert all(p.requires_grad is False for p in agent.network.goal_mask_encoder.parameters())
+
+
+class _Killed(Exception):
+    pass
+
+
+def test_resume_continues_the_objectnav_episodes_exactly(tmp_path, episodes_file):
+    """Killed after update 2 (checkpoint of update 1 kept), resumed: the envs continue the episodes in
+    flight, so the parameters equal an uninterrupted run's bit for bit."""
+    config = TrainConfig(algo="ealm", num_envs=2, rollout_steps=6, total_steps=2 * 6 * 3, ppo_epochs=1,
+                         num_minibatches=1, lr=1e-3, checkpoint_every=1, teacher_drive_prob=0.5)
+
+    def trainer(run_dir, resume=False, on_update=None) -> tuple[Trainer, InProcessEnvs]:
+        torch.manual_seed(0)
+        agent = OVSegDTAgent("cpu-small")
+        env_config = env_config_for(episodes_file, "ovon", (64, 112), "expert", agent.policy_config.text_encoder)
+        envs = InProcessEnvs(env_config, num_envs=2, seed=0)
+        return Trainer(config, agent, envs, run_dir, SOLO, resume=resume, progress=False, on_update=on_update), envs
+
+    def params(t: Trainer) -> torch.Tensor:
+        return torch.cat([p.detach().flatten() for p in t.agent.network.parameters()])
+
+    def die_at_two(info):
+        if info["update"] == 2:
+            raise _Killed
+
+    runs = {}
+    for name, kill in (("straight", None), ("killed", die_at_two)):
+        t, envs = trainer(tmp_path / name, on_update=kill)
+        try:
+            if kill is None:
+                t.train()
+                runs[name] = params(t)
+            else:
+                with pytest.raises(_Killed):
+                    t.train()
+        finally:
+            envs.close()
+    resumed, envs = trainer(tmp_path / "killed", resume=True)
+    try:
+        assert resumed.update == 1 and resumed.notes == []
+        resumed.train()
+    finally:
+        envs.close()
+    torch.testing.assert_close(params(resumed), runs["straight"], rtol=0, atol=0)

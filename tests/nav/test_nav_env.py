@@ -136,3 +136,50 @@ def test_loaded_scenes_are_kept_up_to_the_limit_and_reused(two_rooms, tmp_path, 
             assert len({id(w) for w in worlds}) == distinct_worlds
         finally:
             env.close()
+
+
+def _trace(env, actions):
+    out = []
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append((obs["rgb"].copy(), obs["goal_mask"].copy(), reward, terminated, truncated,
+                    {k: v for k, v in info.items()}, env.world.odometry()))
+        if terminated or truncated:
+            break
+    return out
+
+
+def test_saved_state_continues_the_episode_exactly(two_rooms_episodes, embeddings, tmp_path):
+    """An env rebuilt from ``get_state`` (through a weights-only checkpoint round trip, mid-episode,
+    after collisions and with the expert's memory) gives the same frames, rewards and infos,
+    teacher labels included."""
+    from ovnav.learning import checkpoint as ckpt
+
+    path = two_rooms_episodes[0]
+    rng = np.random.default_rng(0)
+    before = [Action(int(a)) for a in rng.choice([1, 1, 1, 2, 3], size=12)]
+    after = [Action(int(a)) for a in rng.choice([1, 1, 2, 3], size=15)]
+    original = _env(path, embeddings, teacher="expert")
+    restored = _env(path, embeddings, teacher="expert")
+    try:
+        original.reset(seed=3)
+        _trace(original, before)
+        assert original._steps == 12
+        ckpt.write_atomic({"env": ckpt.to_safe(original.get_state())}, tmp_path / "state.pt")
+        expected = _trace(original, after)
+        restored.reset(seed=99, options={"episode_index": 5})  # elsewhere: set_state must move it back
+        restored.set_state(ckpt.from_safe(ckpt.read_checkpoint(tmp_path / "state.pt")["env"]))
+        got = _trace(restored, after)
+        assert len(got) == len(expected) == len(after)
+        assert expected[-1][5]["collisions"] > 0 and original.teacher.explored.any()
+        for e, g in zip(expected, got):
+            for x, y in zip(e[:5], g[:5]):
+                np.testing.assert_array_equal(x, y)
+            assert e[5] == g[5] and e[6] == g[6]
+        next_original, _ = original.reset()
+        next_restored, _ = restored.reset()  # the env's generator continued too: same next episode
+        assert original.episode.episode_id == restored.episode.episode_id
+        np.testing.assert_array_equal(next_original["rgb"], next_restored["rgb"])
+    finally:
+        original.close()
+        restored.close()

@@ -1,4 +1,5 @@
-"""The vectorised env: 2 spawned workers, batched observations, auto reset, restart of a killed worker."""
+"""The vectorised env: 2 spawned workers, batched observations, auto reset, restart of a killed worker,
+the workers' episodes saved and continued."""
 
 import os
 import signal
@@ -36,6 +37,20 @@ def test_two_workers_batch_autoreset_and_restart(two_rooms_episodes, embeddings)
         assert envs.worker_pids[1] != dead and len(envs.restart_log) == 1
         obs, rewards, terminated, truncated, infos = envs.step(teacher_actions(infos))
         assert [i["step"] for i in infos] == [3, 1]
+
+        saved = envs.get_state()  # the workers' episodes in flight, continued exactly after set_state
+        runs = []
+        for _ in range(2):
+            trace = []
+            for actions in ([1, 1], [2, 3], [1, 1]):
+                o, r, _, _, step_infos = envs.step(actions)
+                trace.append((o["rgb"], r, teacher_actions(step_infos), [i["step"] for i in step_infos]))
+            runs.append(trace)
+            envs.set_state(saved)
+        for a, b in zip(*runs):
+            for x, y in zip(a, b):
+                np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+        assert runs[0][-1][3] == [6, 4]
     finally:
         envs.close()
     assert envs.alive_workers == 0

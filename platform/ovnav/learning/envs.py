@@ -6,7 +6,8 @@ or render contexts: the right choice when the CPU is contended).
 
 Both give the trainer batched observations with the teacher's label of each state in
 ``teacher_action``; a finished env is reset at once and reports its episode's success, SPL and
-collisions in ``infos[i]["episode"]``.
+collisions in ``infos[i]["episode"]``. ``get_state``/``set_state`` carry the episodes in flight
+into a checkpoint, so that ``platform train --resume`` continues them exactly.
 
 ``wrap`` (``nav.vector_env.EnvWrapper``) turns each ``ObjectNavEnv`` into the env that is stepped, e.g.
 predicted goal masks (``perception.predicted_masks.wrap_env``); when the wrapper moves the simulator's
@@ -84,6 +85,17 @@ class InProcessEnvs:
             infos.append(info)
         return stack_observations(self._obs, self._teacher, self._gt_mask), rewards, dones, infos
 
+    def get_state(self) -> list[dict | None]:
+        """Every env's episode in flight (``ObjectNavEnv.get_state``; a wrapper's own random draws,
+        e.g. lighting augmentation, are not part of it)."""
+        return [env.unwrapped.get_state() for env in self.envs]
+
+    def set_state(self, states: list[dict | None]) -> None:
+        if len(states) != self.num_envs:
+            raise ValueError(f"got {len(states)} env states for {self.num_envs} envs")
+        for env, state in zip(self.envs, states):
+            env.unwrapped.set_state(state)
+
     def close(self) -> None:
         for env in self.envs:
             env.close()
@@ -136,6 +148,12 @@ class WorkerEnvs:
                                             "collisions": float(final["collisions"])}}
             out_infos.append(info)
         return self._batch(obs, infos), rewards, dones, out_infos
+
+    def get_state(self) -> list[dict | None]:
+        return self.venv.get_state()
+
+    def set_state(self, states: list[dict | None]) -> None:
+        self.venv.set_state(states)
 
     def close(self) -> None:
         self.venv.close()

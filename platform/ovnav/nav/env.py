@@ -200,14 +200,8 @@ class ObjectNavEnv(gym.Env):
     # -- Gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        episode = self._choose(options)
-        scene = self._load_scene(episode.scene)
-        self.episode = episode
-        self._goal_field, self._planning_field = self._fields_of(episode)
-        self._viewpoints = episode.goal_set.all_viewpoints_xy_m()
-        names = [n for n in episode.goal_instances if n in scene.instance_xy_m]
-        self._instance_xy = np.array([scene.instance_xy_m[n] for n in names]).reshape(-1, 2)
-        self._category_id = category_id(episode.goal_category)
+        scene = self._begin(self._choose(options))
+        episode = self.episode
         scene.world.reset(episode.start_xy_m[0], episode.start_xy_m[1], episode.start_yaw_rad)
         self._steps, self._collisions, self._path_m = 0, 0, 0.0
         self._done, self._success, self._last_collided = False, False, False
@@ -252,6 +246,48 @@ class ObjectNavEnv(gym.Env):
     def render(self):
         return self._last_rgb
 
+    def get_state(self) -> dict | None:
+        """The episode in flight as plain data (numbers, strings, numpy arrays): which episode, the
+        world (physics, controller, odometry), the counters, the reward's bests, the teacher's memory,
+        the env's random generator and its place in a sequential order. ``set_state`` on an env made
+        with the same config and episodes continues it exactly. Before the first ``reset``: None."""
+        if self.episode is None:
+            return None
+        return {
+            "episode_id": self.episode.episode_id,
+            "world": self._scene.world.get_state(),
+            "counters": {"steps": self._steps, "collisions": self._collisions, "path_m": self._path_m,
+                         "done": self._done, "success": self._success, "last_collided": self._last_collided,
+                         "distance_m": float(self._distance_m), "next_index": self._next_index},
+            "trajectory_xy_m": np.asarray(self.trajectory_xy_m, np.float64),
+            "reward": {"best_distance_m": self._tracker.best_distance_m, "best_area": self._tracker.best_area},
+            "teacher": None if self.teacher is None else self.teacher.get_state(),
+            "np_random": self.np_random.bit_generator.state,
+        }
+
+    def set_state(self, state: dict | None) -> None:
+        """Continue the episode saved by ``get_state`` (loads its scene when needed); the observation
+        of that moment is not re-rendered: the caller kept it. None (no episode yet) changes nothing."""
+        if state is None:
+            return
+        episode_id = state["episode_id"]
+        matches = [i for i, e in enumerate(self.episodes) if e.episode_id == episode_id]
+        if not matches:
+            raise ValueError(f"saved env state is in episode {episode_id!r}, which {self.config.episodes} lacks")
+        self._begin(self.episodes[matches[0]])
+        self._scene.world.set_state(state["world"])
+        c = state["counters"]
+        self._steps, self._collisions, self._path_m = int(c["steps"]), int(c["collisions"]), float(c["path_m"])
+        self._done, self._success = bool(c["done"]), bool(c["success"])
+        self._last_collided, self._distance_m = bool(c["last_collided"]), float(c["distance_m"])
+        self._next_index = int(c["next_index"])
+        self.trajectory_xy_m = [(float(x), float(y)) for x, y in np.asarray(state["trajectory_xy_m"])]
+        self._tracker.best_distance_m = float(state["reward"]["best_distance_m"])
+        self._tracker.best_area = float(state["reward"]["best_area"])
+        self.np_random.bit_generator.state = state["np_random"]
+        if self.teacher is not None and state["teacher"] is not None:
+            self.teacher.set_state(state["teacher"], self.privileged_state())
+
     @property
     def world(self):
         """The current scene's ``World`` (after ``reset``)."""
@@ -266,6 +302,17 @@ class ObjectNavEnv(gym.Env):
         self._close_scene()
 
     # -- internals --------------------------------------------------------------------------------
+    def _begin(self, episode: Episode) -> _Scene:
+        """Make ``episode`` current: its scene loaded, its goal fields, viewpoints and instances."""
+        scene = self._load_scene(episode.scene)
+        self.episode = episode
+        self._goal_field, self._planning_field = self._fields_of(episode)
+        self._viewpoints = episode.goal_set.all_viewpoints_xy_m()
+        names = [n for n in episode.goal_instances if n in scene.instance_xy_m]
+        self._instance_xy = np.array([scene.instance_xy_m[n] for n in names]).reshape(-1, 2)
+        self._category_id = category_id(episode.goal_category)
+        return scene
+
     def _observe(self, action: Action | None) -> tuple[dict, float]:
         frame = self._scene.renderer.render(self._scene.world.data)
         mask = (frame.category_id == self._category_id).astype(np.uint8)

@@ -85,6 +85,23 @@ class FrontierExplorer:
         self.target_cell, self.target_field, self.mode = None, None, "explore"
         self.memory.reset()
 
+    def get_state(self) -> dict:
+        """The episode's memory: explored cells, the frontier target and mode, blocked moves."""
+        return {"explored": None if self.explored is None else self.explored.copy(),
+                "target_cell": None if self.target_cell is None else list(self.target_cell),
+                "mode": self.mode, "blocked": self.memory.get_state()}
+
+    def set_state(self, saved: dict, state: PrivilegedState) -> None:
+        """Continue from ``get_state``; the target's distance field is recomputed on ``state``'s graph."""
+        explored = saved["explored"]
+        self.explored = None if explored is None else np.asarray(explored, bool).copy()
+        cell = saved["target_cell"]
+        self.target_cell = None if cell is None else (int(cell[0]), int(cell[1]))
+        self.target_field = None if cell is None else DistanceField(
+            state.grid, state.planning_graph.distance_field([self.target_cell]))
+        self.mode = str(saved["mode"])
+        self.memory.set_state(saved["blocked"])
+
     def _observe(self, state: PrivilegedState) -> None:
         grid, c = state.grid, self.config
         x, y, yaw = state.pose

@@ -61,11 +61,18 @@ class PrivilegedState:
 
 
 class Teacher(Protocol):
+    """``get_state``/``set_state`` carry the teacher's episode memory as plain data (for exact
+    training resumes); ``set_state`` gets the privileged state to rebuild what derives from it."""
+
     name: str
 
     def reset(self, state: PrivilegedState) -> None: ...
 
     def act(self, state: PrivilegedState) -> Action: ...
+
+    def get_state(self) -> dict: ...
+
+    def set_state(self, saved: dict, state: PrivilegedState) -> None: ...
 
 
 def wrap_rad(angle: float) -> float:
@@ -103,6 +110,12 @@ class CollisionMemory:
     def update(self, state: "PrivilegedState") -> None:
         if state.last_collided:
             self.blocked.append(state.pose)
+
+    def get_state(self) -> list[list[float]]:
+        return [list(pose) for pose in self.blocked]
+
+    def set_state(self, state: list) -> None:
+        self.blocked = [tuple(float(v) for v in pose) for pose in state]
 
     def is_blocked(self, x_m: float, y_m: float, heading_rad: float) -> bool:
         return any(math.hypot(x_m - bx, y_m - by) <= self.radius_m
@@ -195,6 +208,12 @@ class ShortestPathTeacher:
         self.memory.update(state)
         return move_to_goal(state, self.memory)
 
+    def get_state(self) -> dict:
+        return {"blocked": self.memory.get_state()}
+
+    def set_state(self, saved: dict, state: PrivilegedState) -> None:
+        self.memory.set_state(saved["blocked"])
+
 
 class RandomTeacher:
     """Uniformly random among the four navigation actions (STOP included), seeded."""
@@ -209,6 +228,12 @@ class RandomTeacher:
 
     def act(self, state: PrivilegedState) -> Action:
         return Action(int(self.rng.integers(0, 4)))
+
+    def get_state(self) -> dict:
+        return {"rng": self.rng.bit_generator.state}
+
+    def set_state(self, saved: dict, state: PrivilegedState) -> None:
+        self.rng.bit_generator.state = saved["rng"]
 
 
 TEACHERS: dict[str, str] = {

@@ -58,6 +58,11 @@ def _worker(conn, config: EnvConfig, goal_embeddings: dict, world_seed: int, wra
                     obs, info = env.reset()
                     info = {**info, "final_info": final_info, "final_observation": final_obs}
                 conn.send(("ok", (obs, reward, terminated, truncated, info)))
+            elif command == "get_state":
+                conn.send(("ok", env.unwrapped.get_state()))
+            elif command == "set_state":
+                env.unwrapped.set_state(arg)
+                conn.send(("ok", None))
             elif command == "close":
                 break
             else:
@@ -230,6 +235,25 @@ class VectorObjectNavEnv:
             observations.append(obs)
             infos.append(info)
         return stack_observations(observations), rewards, terminated, truncated, infos
+
+    def get_state(self) -> list[dict | None]:
+        """Each worker env's ``ObjectNavEnv.get_state`` (raises ``WorkerDied`` if a worker is gone:
+        a state with a hole in it would not resume exactly)."""
+        failures = self._send_all("get_state", [None] * self.n_envs)
+        for reason in failures:
+            if reason:
+                raise WorkerDied(reason)
+        return [self._receive(i) for i in range(self.n_envs)]
+
+    def set_state(self, states: list[dict | None]) -> None:
+        """Continue every worker env from ``get_state`` (one state per env)."""
+        if len(states) != self.n_envs:
+            raise ValueError(f"got {len(states)} env states for {self.n_envs} envs")
+        failures = self._send_all("set_state", list(states))
+        for i, reason in enumerate(failures):
+            if reason:
+                raise WorkerDied(reason)
+            self._receive(i)
 
     @property
     def worker_pids(self) -> list[int | None]:

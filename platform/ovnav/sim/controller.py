@@ -51,6 +51,16 @@ class TwistController:
         self.halting = False
         self._command_time_s = float("-inf")
 
+    def get_state(self) -> dict:
+        return {"target": list(self.target), "current": list(self.current), "halting": self.halting,
+                "command_time_s": self._command_time_s}
+
+    def set_state(self, state: dict) -> None:
+        self.target = tuple(float(v) for v in state["target"])
+        self.current = tuple(float(v) for v in state["current"])
+        self.halting = bool(state["halting"])
+        self._command_time_s = float(state["command_time_s"])
+
     def command(self, v_mps: float, omega_radps: float, now_s: float) -> tuple[float, float]:
         """Accept a new command at time ``now_s``; returns the command after clamping. During a
         ``halt`` the command waits until the base has stopped."""

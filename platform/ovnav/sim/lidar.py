@@ -80,6 +80,13 @@ class Mid360:
         self._start_point = int(self._rng.integers(0, 2**31))
         self.frame_index = 0
 
+    def get_state(self) -> dict:
+        return {"rng": self._rng.bit_generator.state, "start_point": self._start_point, "frame_index": self.frame_index}
+
+    def set_state(self, state: dict) -> None:
+        self._rng.bit_generator.state = state["rng"]
+        self._start_point, self.frame_index = int(state["start_point"]), int(state["frame_index"])
+
     def scan(self, data: mujoco.MjData) -> np.ndarray:
         """The next frame: (N, 4) float32 ``x, y, z`` (metres, lidar frame) and intensity, one row per
         ray that hit within range (N <= ``points_per_frame``)."""

@@ -48,6 +48,17 @@ class WheelOdometry:
     def pose(self) -> tuple[float, float, float]:
         return self.x_m, self.y_m, self.yaw_rad
 
+    def get_state(self) -> dict:
+        return {"pose": list(self.pose()), "ticks": list(self._ticks), "twist": [self.v_mps, self.omega_radps],
+                "scale": list(self._scale), "rng": self._rng.bit_generator.state}
+
+    def set_state(self, state: dict) -> None:
+        self.x_m, self.y_m, self.yaw_rad = (float(v) for v in state["pose"])
+        self._ticks = tuple(int(v) for v in state["ticks"])
+        self.v_mps, self.omega_radps = (float(v) for v in state["twist"])
+        self._scale = tuple(float(v) for v in state["scale"])
+        self._rng.bit_generator.state = state["rng"]
+
     def update(self, ticks: tuple[int, int], dt_s: float) -> tuple[float, float, float]:
         """Integrate the encoders' new counts ``ticks`` (left, right) over ``dt_s``; returns the pose."""
         left_m = (ticks[0] - self._ticks[0]) * self._scale[0]

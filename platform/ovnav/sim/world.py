@@ -33,6 +33,9 @@ from ovnav.sim.sensors import RobotSensors, SensorReadings
 _SETTLE_S = 0.2
 """Physics time after ``reset`` for the wheels and caster to settle on the floor."""
 _FLOOR_PROBE_M = 0.1
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+"""What ``World.get_state`` saves of the physics: everything the integrator reads (time, qpos, qvel,
+act, warm start, controls, applied forces, mocap)."""
 """``reset`` puts the wheels on the surface found within this height of z = 0 below the robot's centre."""
 
 
@@ -129,8 +132,32 @@ class World:
         mujoco.mj_forward(self.model, self.data)
         mujoco.mj_step(self.model, self.data, round(_SETTLE_S / self.model.opt.timestep))
         self.data.time = 0.0
+        mujoco.mj_forward(self.model, self.data)
         self._odometry.reset(self.pose(), self._sensors.wheel_ticks(self.data))
         self._lidar.reset()
+
+    def get_state(self) -> dict:
+        """Everything a later ``set_state`` needs to continue bit for bit: the physics integration
+        state (``mj_getState``), the camera tilt, the controller, the odometry and the lidar pattern;
+        plain data (numpy arrays, numbers, dicts) so it can go into a training checkpoint."""
+        physics = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
+        mujoco.mj_getState(self.model, self.data, physics, _STATE_SPEC)
+        return {"physics": physics, "tilt_deg": self.tilt_deg, "twist": self._twist.get_state(),
+                "odometry": self._odometry.get_state(), "lidar": self._lidar.get_state()}
+
+    def set_state(self, state: dict) -> None:
+        """Continue from a ``get_state`` of a world of the same scene (raises ``ValueError`` otherwise)."""
+        physics = np.asarray(state["physics"], dtype=np.float64)
+        expected = mujoco.mj_stateSize(self.model, _STATE_SPEC)
+        if physics.shape != (expected,):
+            raise ValueError(f"world state has {physics.size} physics values, this scene needs {expected}: "
+                             "the state comes from another scene or robot model")
+        mujoco.mj_setState(self.model, self.data, physics, _STATE_SPEC)
+        self.set_tilt(state["tilt_deg"])
+        mujoco.mj_forward(self.model, self.data)
+        self._twist.set_state(state["twist"])
+        self._odometry.set_state(state["odometry"])
+        self._lidar.set_state(state["lidar"])
 
     def _floor_height_m(self, x_m: float, y_m: float) -> float:
         """Height of the floor below ``(x_m, y_m)``: the surface within +-0.1 m of z = 0, else 0."""
@@ -209,13 +236,17 @@ class World:
 
         ``MOVE_FORWARD`` 0.25 m, ``TURN_LEFT`` / ``TURN_RIGHT`` 30 deg; a blocked move ends early with
         ``collided=True``. ``STOP`` halts the base. ``LOOK_UP`` / ``LOOK_DOWN`` tilt the camera 30 deg.
+        Afterwards positions and contacts in ``data`` are those of the final state (``mj_forward``), as
+        after ``reset`` and ``set_state``: what a render sees, and what makes ``get_state`` exact.
         """
         action = Action(action)
         if action in (Action.LOOK_UP, Action.LOOK_DOWN):
             step = TILT_STEP_DEG if action == Action.LOOK_UP else -TILT_STEP_DEG
             self.set_tilt(self.tilt_deg + step)
             return ActionResult(False, 0.0, 0.0, 0.0)
-        return motion.execute(self._base, action, self.motion_config)
+        result = motion.execute(self._base, action, self.motion_config)
+        mujoco.mj_forward(self.model, self.data)
+        return result
 
     def set_twist(self, v_mps: float, omega_radps: float) -> tuple[float, float]:
         """Command a body twist now (as ``/cmd_vel``); returns it after clamping to the limits.
