@@ -33,3 +33,18 @@ def test_eval_random_over_seeds_and_a_checkpoint(two_rooms_episodes, tmp_path):
                  "--json", str(out), "--pictures", "0", "--quiet"]) == 0
     record = json.loads(out.read_text())["episodes"][0]
     assert 1 <= record["steps"] <= 3
+
+
+def test_eval_in_two_workers_gives_the_single_process_records(two_rooms_episodes, tmp_path):
+    """``--workers 2``: episodes keep their reset seeds, so the expert's records are the same, in order,
+    with the pictures of the first episodes."""
+    path, _ = two_rooms_episodes
+    docs = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}.json"
+        assert main(["eval", "--policy", "expert", "--episodes", str(path), "--n", "4", "--seeds", "2",
+                     "--workers", str(workers), "--json", str(out), "--pictures", "2", "--quiet"]) == 0
+        docs.append(json.loads(out.read_text()))
+    one, two = docs
+    assert len(one["episodes"]) == 8 and one["episodes"] == two["episodes"]
+    assert one["summary"] == two["summary"] and len(two["pictures"]) == 2

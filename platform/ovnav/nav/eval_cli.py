@@ -8,11 +8,13 @@ go next to it (``<json stem>_topdown/``) or into ``--pictures-dir``.
 """
 
 import argparse
+import functools
 from pathlib import Path
 
 from tqdm import tqdm
 
 from ovnav.console import to_json
+from ovnav.errors import UserError
 from ovnav.nav import episodes as episode_io
 from ovnav.nav.env import EnvConfig
 from ovnav.nav.evaluate import evaluate, save_pictures
@@ -40,6 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pictures-dir", default=None, help="where the pictures go")
     parser.add_argument("--max-steps", type=int, default=500)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="episodes run in this many processes (same records for deterministic policies)")
     add_segmenter_arguments(parser)
 
 
@@ -56,6 +60,8 @@ def table(summary: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.workers < 1:
+        raise UserError(f"--workers {args.workers}: give 1 or more processes")
     episodes = episode_io.load(args.episodes)
     if args.n is not None:
         episodes = episodes[: args.n]
@@ -65,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
-                          wrap=lambda env: wrap_from_args(env, args))
+                          wrap=functools.partial(wrap_from_args, args=args), workers=args.workers)
     summary = summarise(result.results)
     print(table(summary))
     if result.seg_metrics is not None:

@@ -93,18 +93,24 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
 
 def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds: list[int],
              pictures: int = 0, progress: Callable[[], None] | None = None,
-             wrap: Callable[[ObjectNavEnv], Any] | None = None) -> EvalRun:
+             wrap: Callable[[ObjectNavEnv], Any] | None = None, workers: int = 1) -> EvalRun:
     """Run every episode once per seed; keep the trajectories of the first ``pictures`` episodes.
 
     ``wrap`` turns the env into the one the policy sees (e.g. predicted goal masks,
-    ``ovnav.perception.predicted_masks.wrap_env``); a wrapper's ``seg_metrics`` end up in the run."""
+    ``ovnav.perception.predicted_masks.wrap_env``); a wrapper's ``seg_metrics`` end up in the run.
+    ``workers`` > 1 deals the episodes to that many spawned processes (``wrap`` must then pickle);
+    every episode keeps its reset seed, so deterministic policies (greedy checkpoints, the expert,
+    shortest path) give the same records, while a sampling policy's or a wrapper's random draws
+    come from other streams."""
     ordered = sorted(episodes, key=lambda e: e.scene)
-    run = EvalRun()
     pictured = {e.episode_id for e in episodes[:pictures]}
     first = load_policy(policy_spec, seeds[0])
     trained_with = getattr(getattr(first, "config", None), "text_encoder", None)
     if trained_with and trained_with != config.text_encoder:
         config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects
+    if workers > 1:
+        return _evaluate_in_workers(config, ordered, policy_spec, seeds, pictured, progress, wrap, workers)
+    run = EvalRun()
     base = ObjectNavEnv(config, episodes=ordered)
     env = wrap(base) if wrap is not None else base
     try:
@@ -123,6 +129,58 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     finally:
         env.close()
     run.seg_metrics = getattr(env, "seg_metrics", None)
+    return run
+
+
+_WORKER: dict[str, Any] = {}
+"""A worker process's env, wrapped env and policies (one per seed), made by ``_start_worker``."""
+
+
+def _start_worker(config: EnvConfig, ordered: list[Episode], policy_spec: str, wrap, threads: int) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+    base = ObjectNavEnv(config, episodes=ordered)
+    _WORKER.update(base=base, env=wrap(base) if wrap is not None else base, policy_spec=policy_spec, policies={},
+                   ordered=ordered)
+
+
+def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | None, Any]:
+    """One episode in a worker: (result, its trajectory when asked, the wrapper's fresh seg metrics)."""
+    seed, index, keep_trajectory = task
+    w = _WORKER
+    if seed not in w["policies"]:
+        w["policies"][seed] = load_policy(w["policy_spec"], seed)
+    env, base, episode = w["env"], w["base"], w["ordered"][index]
+    if hasattr(env, "seg_metrics"):
+        env.seg_metrics = type(env.seg_metrics)()
+    result = run_episode(env, w["policies"][seed], episode, seed, index)
+    trajectory = None
+    if keep_trajectory:
+        trajectory = {"scene": episode.scene, "path_xy_m": np.array(base.trajectory_xy_m),
+                      "final_pose": base.privileged_state().pose}
+    return result, trajectory, getattr(env, "seg_metrics", None)
+
+
+def _evaluate_in_workers(config, ordered, policy_spec, seeds, pictured, progress, wrap, workers) -> EvalRun:
+    import multiprocessing as mp
+    import os
+
+    tasks = [(seed, index, seed == seeds[0] and episode.episode_id in pictured)
+             for seed in seeds for index, episode in enumerate(ordered)]
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    run = EvalRun()
+    with mp.get_context("spawn").Pool(workers, _start_worker, (config, ordered, policy_spec, wrap, threads)) as pool:
+        for (seed, index, _), (result, trajectory, seg) in zip(tasks, pool.imap(_worker_episode, tasks)):
+            run.results.append(result)
+            if trajectory is not None:
+                run.trajectories[ordered[index].episode_id] = trajectory
+            if seg is not None:
+                if run.seg_metrics is None:
+                    run.seg_metrics = type(seg)()
+                run.seg_metrics.merge(seg)
+            if progress is not None:
+                progress()
     return run
 
 
