@@ -33,6 +33,16 @@ def test_eval_random_over_seeds_and_a_checkpoint(two_rooms_episodes, tmp_path):
                  "--json", str(out), "--pictures", "0", "--quiet"]) == 0
     record = json.loads(out.read_text())["episodes"][0]
     assert 1 <= record["steps"] <= 3
+    sampled = []
+    for run in range(2):  # --sample draws actions from the policy's distribution, seeded: repeatable
+        out = tmp_path / f"sampled{run}.json"
+        assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--n", "2", "--max-steps", "8",
+                     "--sample", "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+        sampled.append(json.loads(out.read_text()))
+    assert sampled[0]["sample"] is True and sampled[0]["episodes"] == sampled[1]["episodes"]
+    from ovnav.nav.evaluate import load_policy
+
+    assert load_policy(str(checkpoint), 0, sample=True).sample and not load_policy(str(checkpoint), 0).sample
 
 
 def test_eval_in_two_workers_gives_the_single_process_records(two_rooms_episodes, tmp_path):

@@ -130,8 +130,9 @@ class CheckpointPolicy:
         return Decision(Action(action), probs, value)
 
 
-def build_policy(name: str | None, robot, seed: int = 0) -> NavPolicy:
-    """``random`` (any backend), ``expert`` or ``shortest-path`` (sim teachers), or a policy directory."""
+def build_policy(name: str | None, robot, seed: int = 0, sample: bool = False) -> NavPolicy:
+    """``random`` (any backend), ``expert`` or ``shortest-path`` (sim teachers), or a policy directory
+    (acting greedily, or with ``sample`` drawing from its action distribution, seeded by ``seed``)."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -139,5 +140,5 @@ def build_policy(name: str | None, robot, seed: int = 0) -> NavPolicy:
         return RandomPolicy(seed)
     if name in TEACHERS:
         return ExpertPolicy(robot, name, seed)
-    return CheckpointPolicy(resolve_policy_path(name), seed=seed)
+    return CheckpointPolicy(resolve_policy_path(name), sample=sample, seed=seed)
 

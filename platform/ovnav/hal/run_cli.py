@@ -34,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy", default=None,
                         help="a policy directory or shipped policy name (default: the shipped one); "
                              "'expert' (sim only) runs the privileged teacher, 'random' a seeded baseline")
+    parser.add_argument("--sample", action="store_true",
+                        help="a trained policy draws each action from its distribution (seeded by --seed) "
+                             "instead of taking the most likely one")
     parser.add_argument("--goal", action="append", default=[], help="a goal in words; repeat for a sequence")
     parser.add_argument("--max-steps", type=int, default=500, help="steps per goal")
     parser.add_argument("--record", type=Path, default=None, help="write an MCAP recording here")
@@ -201,11 +204,11 @@ def run(args: argparse.Namespace) -> int:
         from ovnav.hal.replay_cli import AgreementPolicy
 
         goals = goals or robot.goals()
-        policy = agreement = AgreementPolicy(build_policy(args.policy, robot, args.seed))
+        policy = agreement = AgreementPolicy(build_policy(args.policy, robot, args.seed, args.sample))
     else:
         if not goals:
             raise UserError("give at least one --goal, e.g. --goal \"white box\"")
-        policy = build_policy(args.policy, robot, args.seed)
+        policy = build_policy(args.policy, robot, args.seed, args.sample)
     try:
         result = navigate(args, robot, policy, goals)
     except Terminated:

@@ -42,6 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pictures-dir", default=None, help="where the pictures go")
     parser.add_argument("--max-steps", type=int, default=500)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--sample", action="store_true",
+                        help="a checkpoint draws each action from its distribution (seeded per --seeds) "
+                             "instead of taking the most likely one")
     parser.add_argument("--workers", type=int, default=1,
                         help="episodes run in this many processes (same records for deterministic policies)")
     add_segmenter_arguments(parser)
@@ -71,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
-                          wrap=functools.partial(wrap_from_args, args=args), workers=args.workers)
+                          wrap=functools.partial(wrap_from_args, args=args), workers=args.workers,
+                          sample=args.sample)
     summary = summarise(result.results)
     print(table(summary))
     if result.seg_metrics is not None:
@@ -82,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.json_out)
         pictures_dir = Path(args.pictures_dir) if args.pictures_dir else out.with_name(out.stem + "_topdown")
         written = save_pictures(result, episodes, pictures_dir) if args.pictures else []
-        doc = {"policy": args.policy, "episodes_file": args.episodes, "camera": args.camera,
+        doc = {"policy": args.policy, "sample": args.sample, "episodes_file": args.episodes, "camera": args.camera,
                "image_size": args.image_size,
                "segmenter": args.segmenter or "gt", "lighting_seed": args.lighting_seed,
                "summary": summary, "pictures": [str(p) for p in written],
