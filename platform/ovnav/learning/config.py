@@ -15,6 +15,8 @@ from typing import Any
 
 from ovnav.errors import UserError
 
+CONFIG_JSON = "config.json"
+"""The resolved config of a run, in its run directory."""
 ALGOS = ("ealm", "ppo", "dagger", "dagger-ppo", "early-switch", "dagrl")
 
 

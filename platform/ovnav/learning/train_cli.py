@@ -19,12 +19,11 @@ from pathlib import Path
 
 from ovnav.console import emit
 from ovnav.errors import UserError
-from ovnav.learning.config import (ALGOS, HelpFormatter, TrainConfig, add_config_arguments, config_overrides,
+from ovnav.learning.config import (ALGOS, CONFIG_JSON, HelpFormatter, TrainConfig, add_config_arguments, config_overrides,
                                    load_config, save_config)
 from ovnav.perception.predicted_masks import add_segmenter_arguments
 from ovnav.sim.camera import parse_image_size
 
-CONFIG_JSON = "config.json"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -1,10 +1,11 @@
-"""Inspect, initialise and export OVSegDT policies (info, init, export).
+"""Inspect, initialise and export OVSegDT policies (info, init, export, from-run).
 
     platform policy info --config PRESET [--json]        parameters per component, total, trainable
     platform policy info --checkpoint DIR [--json]       the same plus the checkpoint's metadata
     platform policy init --config PRESET --out DIR       a randomly initialised checkpoint (seeded)
     platform policy export (--checkpoint DIR | --config PRESET) --out FILE.onnx [--n-envs N]
                                                          ONNX step graph, checked against PyTorch
+    platform policy from-run RUN_DIR --out DIR           a training run's latest checkpoint as a policy
 """
 
 import argparse
@@ -32,6 +33,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     export.add_argument("--out", required=True, help="output .onnx file")
     export.add_argument("--n-envs", type=int, default=1, help="batch of the example inputs (the axis is dynamic)")
     export.add_argument("--json", action="store_true", help="print JSON")
+    from_run = sub.add_parser("from-run", help="a training run's latest checkpoint.pt as a policy directory")
+    from_run.add_argument("run_dir", help="the run directory of 'platform train' (running or stopped)")
+    from_run.add_argument("--out", required=True, help="policy directory to write")
+    from_run.add_argument("--json", action="store_true", help="print JSON")
 
 
 def _source(parser: argparse.ArgumentParser) -> None:
@@ -111,5 +116,14 @@ def _export(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _from_run(args: argparse.Namespace) -> int:
+    from ovnav.learning.run_policy import policy_from_run
+
+    path, metadata = policy_from_run(args.run_dir, args.out)
+    emit({"checkpoint": path, **metadata}, args.json,
+         f"wrote {path}: {metadata['algorithm']} after {metadata['updates']} updates, {metadata['steps']} env steps")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
-    return {"info": _info, "init": _init, "export": _export}[args.action](args)
+    return {"info": _info, "init": _init, "export": _export, "from-run": _from_run}[args.action](args)
