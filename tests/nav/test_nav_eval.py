@@ -57,4 +57,10 @@ def test_eval_in_two_workers_gives_the_single_process_records(two_rooms_episodes
         docs.append(json.loads(out.read_text()))
     one, two = docs
     assert len(one["episodes"]) == 8 and one["episodes"] == two["episodes"]
+    out = tmp_path / "start.json"
+    assert main(["eval", "--policy", "expert", "--episodes", str(path), "--start", "2", "--n", "3", "--json", str(out),
+                 "--pictures", "0", "--quiet"]) == 0
+    ids = {e["episode_id"] for e in json.loads(out.read_text())["episodes"]}
+    assert ids == {e.episode_id for e in two_rooms_episodes[1][2:5]}
+    assert main(["eval", "--policy", "expert", "--episodes", str(path), "--start", "6", "--quiet"]) == 2
     assert one["summary"] == two["summary"] and len(two["pictures"]) == 2

@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"(default: {DEFAULT_POLICY}, the one in policies/)")
     parser.add_argument("--episodes", required=True, help="episode file (platform episodes generate)")
     parser.add_argument("--n", type=int, default=None, help="evaluate the first N episodes (default: all)")
+    parser.add_argument("--start", type=int, default=0,
+                        help="skip the file's first START episodes (e.g. those used to select a checkpoint)")
     parser.add_argument("--seeds", type=int, default=1, help="number of seeds (0..K-1)")
     parser.add_argument("--camera", default="ovon", help="camera profile")
     parser.add_argument("--image-size", default=None, metavar="WxH",
@@ -66,6 +68,9 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise UserError(f"--workers {args.workers}: give 1 or more processes")
     episodes = episode_io.load(args.episodes)
+    if not 0 <= args.start < len(episodes):
+        raise UserError(f"--start {args.start}: {args.episodes} has episodes 0..{len(episodes) - 1}")
+    episodes = episodes[args.start:]
     if args.n is not None:
         episodes = episodes[: args.n]
     seeds = list(range(max(1, args.seeds)))
@@ -86,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.json_out)
         pictures_dir = Path(args.pictures_dir) if args.pictures_dir else out.with_name(out.stem + "_topdown")
         written = save_pictures(result, episodes, pictures_dir) if args.pictures else []
-        doc = {"policy": args.policy, "sample": args.sample, "episodes_file": args.episodes, "camera": args.camera,
+        doc = {"policy": args.policy, "sample": args.sample, "episodes_file": args.episodes, "start": args.start,
+               "camera": args.camera,
                "image_size": args.image_size,
                "segmenter": args.segmenter or "gt", "lighting_seed": args.lighting_seed,
                "summary": summary, "pictures": [str(p) for p in written],
