@@ -1,6 +1,7 @@
 """DAgger's aggregated replay: what it keeps, how it samples, and that it speeds up imitation;
 and the PPO term skipping steps the teacher drove."""
 
+import pytest
 import torch
 
 from learning_toys import CorridorVecEnv, MLPAgent
@@ -85,3 +86,34 @@ def test_ppo_term_skips_the_steps_the_teacher_drove(tmp_path):
     m = read_metrics(tmp_path)
     assert m["loss/ppo_actor"][0] == 0.0
     assert m["loss/ppo_actor"][1] != 0.0
+
+
+class _Killed(Exception):
+    pass
+
+
+def test_resume_keeps_the_replay_and_equals_an_uninterrupted_run(tmp_path):
+    kw = dict(algo="dagger", num_envs=4, rollout_steps=16, total_steps=4 * 16 * 4, lr=3e-3, checkpoint_every=2,
+              seed=3, dagger_replay_steps=10_000, dagger_replay_minibatches=2)
+
+    def trainer(run_dir, resume=False, on_update=None) -> Trainer:
+        env = CorridorVecEnv(4, seed=10)
+        return Trainer(TrainConfig(**kw), MLPAgent(obs_dim=env.max_d + 1, seed=0), env, run_dir, SOLO,
+                       resume=resume, progress=False, on_update=on_update)
+
+    straight = trainer(tmp_path / "a")
+    straight.train()
+
+    def die_at_three(info):
+        if info["update"] == 3:
+            raise _Killed
+
+    with pytest.raises(_Killed):
+        trainer(tmp_path / "b", on_update=die_at_three).train()
+    resumed = trainer(tmp_path / "b", resume=True)
+    assert resumed.notes == [] and resumed.replay.num_steps == 2 * 64
+    resumed.train()
+    for a, b in zip(straight.agent.network.parameters(), resumed.agent.network.parameters()):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    (tmp_path / "b" / "replay-rank0.pt").unlink()
+    assert "it starts empty" in trainer(tmp_path / "b", resume=True).notes[0]

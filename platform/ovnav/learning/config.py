@@ -101,7 +101,7 @@ class TrainConfig:
     dagger_replay_steps: int = 0
     """DAgger's aggregated dataset: keep the latest N teacher-labelled steps (cached frame inputs, about
     16 KB a step for cpu-small) and add imitation minibatches drawn from them to every update; 0 = off
-    (the paper: each rollout is imitated once). Not checkpointed: a resumed run starts it empty."""
+    (the paper: each rollout is imitated once). Per rank; saved beside each checkpoint for --resume."""
     dagger_replay_minibatches: int = 0
     """imitation minibatches from the replay per update, each the size of an on-policy minibatch"""
 

@@ -7,7 +7,8 @@ rollout stores: frozen image features, squashed masks, goal embedding, previous 
 update can add imitation minibatches drawn from all of them at the cost of the training pass only.
 
 Chunks keep their episode order (a chunk never crosses an episode start), and a sampled chunk gets
-position ids exactly as a rollout chunk does (``rollout.position_offsets``).
+position ids exactly as a rollout chunk does (``rollout.position_offsets``). The trainer saves each
+rank's replay beside every checkpoint (``replay-rank{r}.pt``), so a resumed run keeps its dataset.
 """
 
 from collections import deque
@@ -70,6 +71,18 @@ class DaggerReplay:
         self.num_steps += chunk.length
         while self.num_steps > self.capacity_steps and len(self.chunks) > 1:
             self.num_steps -= self.chunks.popleft().length
+
+    def state_dict(self) -> dict:
+        """Every chunk as tensors and ints (a weights-only ``torch.save`` file can hold it)."""
+        return {"capacity_steps": self.capacity_steps,
+                "chunks": [{"inputs": c.inputs, "teacher_actions": c.teacher_actions, "first_step": c.first_step}
+                           for c in self.chunks]}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.chunks.clear()
+        self.num_steps = 0
+        for c in state["chunks"]:
+            self._push(ReplayChunk(dict(c["inputs"]), c["teacher_actions"], int(c["first_step"])))
 
     def sample(self, target_steps: int, max_positions: int, shuffle_position_ids: bool,
                generator: torch.Generator) -> ReplayBatch:

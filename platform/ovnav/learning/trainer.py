@@ -271,7 +271,13 @@ class Trainer:
             "ranks": ranks,
         }
 
+    def _replay_path(self) -> Path:
+        return self.run_dir / f"replay-rank{self.ctx.rank}.pt"
+
     def _write_checkpoint(self, final: bool = False) -> None:
+        if self.replay is not None:  # first, so that a kill in between leaves a checkpoint older than it
+            ckpt.write_atomic({"update": self.update, "replay": self.replay.state_dict()}, self._replay_path())
+            D.barrier(self.ctx)
         if self.ctx.enabled:
             payload = self._checkpoint_payload(D.all_gather_objects(self.ctx, self._local_state()))
         else:
@@ -287,7 +293,7 @@ class Trainer:
     def _resume(self) -> None:
         payload = ckpt.read_checkpoint(self.run_dir / ckpt.CHECKPOINT_NAME)
         if self.replay is not None:
-            self.notes.append("resume: the DAgger replay is not checkpointed (gigabytes); it starts empty")
+            self._resume_replay(int(payload["counters"]["update"]))
         self.agent.network.load_state_dict(payload["network"])
         self.optimizer.load_state_dict(payload["optimizer"])
         self.mixer.load_state_dict(payload["mixer"])
@@ -314,6 +320,16 @@ class Trainer:
             self.notes.append("resume: the vector env cannot restore its episodes; environments restarted")
             self._start_episodes(self.venv.reset())
         ckpt.set_rng_state(local["rng"], self.generator)
+
+
+    def _resume_replay(self, update: int) -> None:
+        path = self._replay_path()
+        saved = ckpt.read_checkpoint(path) if path.exists() else None
+        if saved is None or int(saved["update"]) != update:
+            found = "none" if saved is None else f"one of update {saved['update']}"
+            self.notes.append(f"resume: no DAgger replay of update {update} in {path} ({found}); it starts empty")
+            return
+        self.replay.load_state_dict(saved["replay"])
 
 
 def _seed_all(seed: int) -> None:
