@@ -45,9 +45,8 @@ def test_replay_keeps_labelled_chunks_in_episode_order_and_evicts_the_oldest():
 def test_replay_sample_pads_and_keeps_true_positions_without_shuffling():
     replay = DaggerReplay(capacity_steps=100)
     replay.add_rollout(_storage([[7, 8, 0, 1, 2, 3]], [[1, 2, 0, 0, -1, 3]]), context_length=100)
-    batch = replay.sample(100, max_positions=500, shuffle_position_ids=False, generator=torch.Generator().manual_seed(0))
-    order = sorted(range(2), key=lambda b: int(batch.valid[b].sum()))
-    short, long = order
+    batch = replay.sample(100, 500, shuffle_position_ids=False, generator=torch.Generator().manual_seed(0))
+    short, long = sorted(range(2), key=lambda b: int(batch.valid[b].sum()))
     assert batch.valid[short].tolist() == [True, True, False, False]
     assert batch.position_ids[short].tolist() == [7, 8, 0, 0]
     assert batch.position_ids[long].tolist() == [0, 1, 2, 3]

@@ -12,8 +12,8 @@ from ovnav.policy.checkpoint import load_checkpoint
 
 
 def test_from_run_exports_the_latest_checkpoint(tmp_path, capsys):
-    episodes = episode_io.save(tmp_path / "train.json.gz", generate(["studio"], GenerateConfig(split="train", n=2, seed=0)),
-                               "train")
+    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
+    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
     assert main(["policy", "init", "--config", "tiny", "--out", str(tmp_path / "tiny")]) == 0
     run = tmp_path / "run"
     assert main(["train", "--algo", "dagger", "--init", str(tmp_path / "tiny"), "--episodes", str(episodes),

@@ -27,10 +27,12 @@ def policy_from_run(run_dir: str | Path, out_dir: str | Path) -> tuple[Path, dic
     try:
         network.load_state_dict(payload["network"])
     except RuntimeError as err:
-        raise UserError(f"{run_dir / ckpt.CHECKPOINT_NAME}: weights do not fit the run's policy_config ({err})") from err
+        raise UserError(f"{run_dir / ckpt.CHECKPOINT_NAME}: weights do not fit the run's policy_config "
+                        f"({err})") from err
     counters = payload["counters"]
     metadata = {"algorithm": train_config.algo, "updates": int(counters["update"]), "run_dir": str(run_dir),
                 "exported_from": "checkpoint.pt (platform policy from-run)"}
-    data = f"episodes {settings.get('episodes_used')} ({settings.get('camera')} camera, teacher {settings.get('teacher')})"
+    data = (f"episodes {settings.get('episodes_used')} ({settings.get('camera')} camera, "
+            f"teacher {settings.get('teacher')})")
     path = save_checkpoint(out_dir, network, steps=int(counters["env_steps"]), data=data, **metadata)
     return path, {"steps": int(counters["env_steps"]), **metadata}

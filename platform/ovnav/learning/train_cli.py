@@ -19,8 +19,8 @@ from pathlib import Path
 
 from ovnav.console import emit
 from ovnav.errors import UserError
-from ovnav.learning.config import (ALGOS, CONFIG_JSON, HelpFormatter, TrainConfig, add_config_arguments, config_overrides,
-                                   load_config, save_config)
+from ovnav.learning.config import (ALGOS, CONFIG_JSON, HelpFormatter, TrainConfig, add_config_arguments,
+                                   config_overrides, load_config, save_config)
 from ovnav.perception.predicted_masks import add_segmenter_arguments
 from ovnav.sim.camera import parse_image_size
 

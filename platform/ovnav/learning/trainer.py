@@ -321,7 +321,6 @@ class Trainer:
             self._start_episodes(self.venv.reset())
         ckpt.set_rng_state(local["rng"], self.generator)
 
-
     def _resume_replay(self, update: int) -> None:
         path = self._replay_path()
         saved = ckpt.read_checkpoint(path) if path.exists() else None
