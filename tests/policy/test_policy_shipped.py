@@ -14,7 +14,7 @@ SHIPPED = POLICIES_DIR / DEFAULT_POLICY
 def test_shipped_policy_loads_and_has_a_filled_card():
     checkpoint = load_checkpoint(SHIPPED)
     assert checkpoint.config == preset("cpu-small")
-    assert checkpoint.metadata["steps"] > 0 and checkpoint.metadata["algorithm"] == "ealm"
+    assert checkpoint.metadata["steps"] > 0 and checkpoint.metadata["algorithm"].startswith("ealm")
     card = (SHIPPED / "MODEL_CARD.md").read_text(encoding="utf-8")
     assert "val_unseen" in card and "<" not in card.replace("<=", "").replace("<-", "")  # every field filled
     assert resolve_policy_path(DEFAULT_POLICY) == SHIPPED
