@@ -184,6 +184,8 @@ def _evaluate_in_workers(config, ordered, policy_spec, sample, seeds, pictured, 
                 run.seg_metrics.merge(seg)
             if progress is not None:
                 progress()
+        pool.close()  # let the workers exit on their own (terminate() would leak their semaphores)
+        pool.join()
     return run
 
 
