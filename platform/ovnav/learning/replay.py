@@ -74,11 +74,11 @@ class DaggerReplay:
 
     def state_dict(self) -> dict:
         """Every chunk as tensors and ints (a weights-only ``torch.save`` file can hold it)."""
-        return {"capacity_steps": self.capacity_steps,
-                "chunks": [{"inputs": c.inputs, "teacher_actions": c.teacher_actions, "first_step": c.first_step}
+        return {"chunks": [{"inputs": c.inputs, "teacher_actions": c.teacher_actions, "first_step": c.first_step}
                            for c in self.chunks]}
 
     def load_state_dict(self, state: dict) -> None:
+        """The saved chunks, trimmed to this replay's capacity (which may differ from the saved run's)."""
         self.chunks.clear()
         self.num_steps = 0
         for c in state["chunks"]:

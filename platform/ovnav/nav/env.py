@@ -270,11 +270,7 @@ class ObjectNavEnv(gym.Env):
         of that moment is not re-rendered: the caller kept it. None (no episode yet) changes nothing."""
         if state is None:
             return
-        episode_id = state["episode_id"]
-        matches = [i for i, e in enumerate(self.episodes) if e.episode_id == episode_id]
-        if not matches:
-            raise ValueError(f"saved env state is in episode {episode_id!r}, which {self.config.episodes} lacks")
-        self._begin(self.episodes[matches[0]])
+        self._begin(self._choose({"episode_id": state["episode_id"]}))
         self._scene.world.set_state(state["world"])
         c = state["counters"]
         self._steps, self._collisions, self._path_m = int(c["steps"]), int(c["collisions"]), float(c["path_m"])
