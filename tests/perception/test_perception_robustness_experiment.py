@@ -27,7 +27,7 @@ def test_every_variant_per_seed_with_t_tests(files):
     out = root / "exp"
     argv = ["experiment", "predicted-masks", "--policy", str(root / "tiny"), "--segmenter", "embedded",
             "--train-episodes", str(train), "--episodes", str(val), "--seeds", "2", "--finetune-steps", "4",
-            "--envs", "1", "--eval-n", "1", "--max-steps", "4", "--image-size", "64x112",
+            "--envs", "1", "--eval-n", "1", "--max-steps", "4", "--image-size", "64x112", "--finetune-algo", "dagger",
             "--train-arg=--in-process", "--train-arg=--rollout-steps=4", "--out", str(out)]
     assert main(argv) == 0
     results = json.loads((out / "results.json").read_text())
@@ -40,8 +40,30 @@ def test_every_variant_per_seed_with_t_tests(files):
         "calibrated>uncalibrated", "fine-tuned>calibrated", "fine-tuned+lighting>fine-tuned"}
     for name in ("ft-s0", "ft-s1", "ft-lighting-s0", "ft-lighting-s1"):
         metadata = json.loads((out / "runs" / name / "policy" / "metadata.json").read_text())
-        assert metadata["algorithm"] == "ppo" and "embedded goal masks" in metadata["data"]
+        assert metadata["algorithm"] == "dagger" and "embedded goal masks" in metadata["data"]
     saved = json.loads((out / "runs" / "ft-lighting-s1" / "config.json").read_text())
     assert saved["lighting_seed"] == 1 and saved["init"] == str(root / "tiny")
     assert saved["policy_config"]["d_model"] == 32  # the --init network (tiny), not the default preset
     assert "| fine-tuned+lighting |" in (out / "table.md").read_text()
+
+
+def test_a_rerun_reuses_matching_evaluations_and_redoes_changed_ones(files):
+    root, train, val = files
+    out = root / "exp-rerun"
+    argv = ["experiment", "predicted-masks", "--policy", str(root / "tiny"), "--segmenter", "embedded",
+            "--train-episodes", str(train), "--episodes", str(val), "--seeds", "1", "--eval-n", "1",
+            "--image-size", "64x112", "--variants", "uncalibrated", "calibrated", "--out", str(out)]
+    assert main([*argv, "--max-steps", "4"]) == 0
+    records = sorted((out / "scores").glob("*.json"))
+    assert len(records) == 2
+    doc = json.loads(records[0].read_text())
+    assert doc["settings"]["max_steps"] == 4 and len(doc["episodes"]) == 1
+    doc["scores"]["sr"] = 0.123  # a reused record shows up as it is stored
+    records[0].write_text(json.dumps(doc))
+    assert main([*argv, "--max-steps", "4"]) == 0
+    srs = [s[0]["sr"] for s in json.loads((out / "results.json").read_text())["per_seed"].values()]
+    assert 0.123 in srs
+    assert main([*argv, "--max-steps", "3", "--workers", "2"]) == 0  # changed settings: evaluated again
+    redone = json.loads(records[0].read_text())
+    assert redone["settings"]["max_steps"] == 3 and redone["scores"]["sr"] != 0.123
+    assert redone["episodes"][0]["steps"] <= 3

@@ -10,7 +10,8 @@ Variants (each evaluated greedily on the first ``--eval-n`` episodes, once per s
 - ``calibrated``: the same with the per-category thresholds (``platform calibrate``);
 - ``fine-tuned``: PPO fine-tuning on calibrated predicted masks from the GT-trained policy
   (``platform train --algo ppo --init POLICY --segmenter S --lr 1.5e-5``; GT still drives r_sem
-  and L_seg, the mask encoder is frozen), one run per seed;
+  and L_seg, the mask encoder is frozen), one run per seed. ``--finetune-algo dagger`` fine-tunes
+  by imitation of the teacher instead, a denser signal for budgets far below the paper's 15M steps;
 - ``fine-tuned+lighting``: fine-tuned and evaluated under the H.1 lighting augmentation.
 
 The two variants without training differ across seeds only in the env's seeded randomness, so
@@ -20,11 +21,13 @@ their spread may be zero; the fine-tuned variants vary by training seed. ``resul
 """
 
 import argparse
+import hashlib
 import json
 from pathlib import Path
 
 import numpy as np
 
+from ovnav.atomic_io import write_text_atomic
 from ovnav.console import emit
 from ovnav.errors import UserError
 
@@ -47,9 +50,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", type=int, default=3, help="seeds per variant (paper: 3)")
     p.add_argument("--finetune-steps", type=int, default=15_000, help="env steps per fine-tuning run (paper: 15M)")
     p.add_argument("--finetune-lr", type=float, default=1.5e-5, help="fine-tuning learning rate (paper: 1.5e-5)")
+    p.add_argument("--finetune-algo", choices=("ppo", "dagger"), default="ppo",
+                   help="fine-tuning algorithm (paper: ppo)")
     p.add_argument("--envs", type=int, default=4, help="envs per fine-tuning run")
     p.add_argument("--eval-n", type=int, default=50, help="evaluation episodes (the first N)")
     p.add_argument("--max-steps", type=int, default=500, help="evaluation episode step cap")
+    p.add_argument("--workers", type=int, default=1, help="evaluation processes (episodes are dealt to them)")
     p.add_argument("--image-size", default=None, metavar="WxH", help="render size for fine-tuning and eval")
     p.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     p.add_argument("--train-arg", action="append", default=[],
@@ -59,12 +65,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def finetune(args: argparse.Namespace, policy: Path, seed: int, lighting: bool) -> Path:
-    """One PPO fine-tuning run on predicted masks (resumed if interrupted); returns its policy dir."""
+    """One fine-tuning run on predicted masks (resumed if interrupted); returns its policy dir."""
     from ovnav.learning.experiment_cli import run_training
 
     name = f"ft-lighting-s{seed}" if lighting else f"ft-s{seed}"
-    cmd = ["--algo", "ppo", "--init", str(policy), "--seed", str(seed), "--steps", str(args.finetune_steps),
-           "--envs", str(args.envs), "--lr", str(args.finetune_lr), "--episodes", str(args.train_episodes),
+    cmd = ["--algo", args.finetune_algo, "--init", str(policy), "--seed", str(seed),
+           "--steps", str(args.finetune_steps), "--envs", str(args.envs), "--lr", str(args.finetune_lr),
+           "--episodes", str(args.train_episodes),
            "--segmenter", args.segmenter, *args.train_arg]
     if args.thresholds:
         cmd += ["--segmenter-thresholds", str(args.thresholds)]
@@ -79,7 +86,37 @@ def finetune(args: argparse.Namespace, policy: Path, seed: int, lighting: bool) 
 
 def evaluate_variant(args: argparse.Namespace, policy: Path, seed: int, thresholds: str | None,
                      lighting_seed: int | None) -> dict:
-    """SR, SPL, collisions, FPR, FNR and mIoU of one policy on predicted masks, eval seed ``seed``."""
+    """SR, SPL, collisions, FPR, FNR and mIoU of one policy on predicted masks, eval seed ``seed``.
+
+    Each evaluation is kept in ``OUT/scores/`` with its per-episode records and the settings it ran
+    under (the policy's weights by hash); a rerun of the experiment reuses it when they match.
+    """
+    weights = hashlib.sha256((policy / "model.safetensors").read_bytes()).hexdigest()
+    settings = {"policy": str(policy), "weights_sha256": weights, "seed": seed, "thresholds": thresholds,
+                "lighting_seed": lighting_seed,
+                "episodes": str(args.episodes), "eval_n": args.eval_n, "max_steps": args.max_steps,
+                "image_size": args.image_size, "segmenter": args.segmenter,
+                "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None}
+    record = args.out / "scores" / f"{_slug(policy)}-t{_slug(thresholds)}-l{lighting_seed}-s{seed}.json"
+    if record.exists():
+        saved = json.loads(record.read_text(encoding="utf-8"))
+        if saved["settings"] == settings:
+            return saved["scores"]
+    scores, episodes = _evaluate(args, policy, seed, thresholds, lighting_seed)
+    record.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(record, json.dumps({"settings": settings, "scores": scores, "episodes": episodes},
+                                         indent=2) + "\n")
+    return scores
+
+
+def _slug(value) -> str:
+    return "".join(c if c.isalnum() else "_" for c in str(value))[-60:]
+
+
+def _evaluate(args: argparse.Namespace, policy: Path, seed: int, thresholds: str | None,
+              lighting_seed: int | None) -> tuple[dict, list[dict]]:
+    import functools
+
     from ovnav.nav.env import EnvConfig
     from ovnav.nav.episodes import load
     from ovnav.nav.evaluate import evaluate
@@ -90,12 +127,14 @@ def evaluate_variant(args: argparse.Namespace, policy: Path, seed: int, threshol
     episodes = load(args.episodes)[: args.eval_n]
     config = EnvConfig(episodes=str(args.episodes), image_size_px=parse_image_size(args.image_size),
                        max_steps=args.max_steps)
-    run = evaluate(config, episodes, str(policy), [seed], wrap=lambda env: wrap_env(
-        env, args.segmenter, args.segmenter_weights, thresholds, lighting_seed))
+    wrap = functools.partial(wrap_env, segmenter=args.segmenter, weights=args.segmenter_weights,
+                             thresholds=thresholds, lighting_seed=lighting_seed)
+    run = evaluate(config, episodes, str(policy), [seed], wrap=wrap, workers=args.workers)
     summary, seg = summarise(run.results), run.seg_metrics.summary()
-    return {"sr": summary["sr"]["mean"], "spl": summary["spl"]["mean"],
-            "collisions": summary["collisions"]["mean"], "fpr": seg["fpr"], "fnr": seg["fnr"],
-            "mean_iou": seg["mean_iou"], "episodes": len(run.results)}
+    scores = {"sr": summary["sr"]["mean"], "spl": summary["spl"]["mean"],
+              "collisions": summary["collisions"]["mean"], "fpr": seg["fpr"], "fnr": seg["fnr"],
+              "mean_iou": seg["mean_iou"], "episodes": len(run.results)}
+    return scores, [r.to_dict() for r in run.results]
 
 
 def t_tests(per_seed: dict[str, list[dict]]) -> list[dict]:
@@ -133,13 +172,14 @@ def write_table(results: dict, path: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ovnav.atomic_io import write_text_atomic
     from ovnav.paths import resolve_policy_path
     from ovnav.perception.calibration import UNCALIBRATED
 
     for f in (args.train_episodes, args.episodes):
         if not f.exists():
             raise UserError(f"{f}: no such episode file; make it with 'platform episodes generate'")
+    if args.workers < 1:
+        raise UserError(f"--workers {args.workers}: give 1 or more processes")
     if args.seeds < 1:
         raise UserError(f"--seeds {args.seeds}: need at least 1 (3 for the paper's t-tests)")
     policy = resolve_policy_path(args.policy)
@@ -160,7 +200,8 @@ def run(args: argparse.Namespace) -> int:
             per_seed.setdefault(variant, []).append(scores)
     results = {"segmenter": args.segmenter, "policy": str(policy), "episodes_file": str(args.episodes),
                "eval_n": args.eval_n, "seeds": args.seeds, "finetune_steps": args.finetune_steps,
-               "finetune_lr": args.finetune_lr, "per_seed": per_seed, "t_tests": t_tests(per_seed)}
+               "finetune_lr": args.finetune_lr, "finetune_algo": args.finetune_algo, "per_seed": per_seed,
+               "t_tests": t_tests(per_seed)}
     write_text_atomic(args.out / "results.json", json.dumps(results, indent=2) + "\n")
     write_table(results, args.out / "table.md")
     emit(results, args.json, (args.out / "table.md").read_text(encoding="utf-8"))
