@@ -27,7 +27,7 @@ def test_every_variant_per_seed_with_t_tests(files):
     out = root / "exp"
     argv = ["experiment", "predicted-masks", "--policy", str(root / "tiny"), "--segmenter", "embedded",
             "--train-episodes", str(train), "--episodes", str(val), "--seeds", "2", "--finetune-steps", "4",
-            "--envs", "1", "--eval-n", "1", "--max-steps", "4", "--image-size", "64x112", "--finetune-algo", "dagger",
+            "--envs", "1", "--eval-n", "1", "--max-steps", "4", "--image-size", "64x112",
             "--train-arg=--in-process", "--train-arg=--rollout-steps=4", "--out", str(out)]
     assert main(argv) == 0
     results = json.loads((out / "results.json").read_text())
@@ -40,7 +40,7 @@ def test_every_variant_per_seed_with_t_tests(files):
         "calibrated>uncalibrated", "fine-tuned>calibrated", "fine-tuned+lighting>fine-tuned"}
     for name in ("ft-s0", "ft-s1", "ft-lighting-s0", "ft-lighting-s1"):
         metadata = json.loads((out / "runs" / name / "policy" / "metadata.json").read_text())
-        assert metadata["algorithm"] == "dagger" and "embedded goal masks" in metadata["data"]
+        assert metadata["algorithm"] == "ppo" and "embedded goal masks" in metadata["data"]
     saved = json.loads((out / "runs" / "ft-lighting-s1" / "config.json").read_text())
     assert saved["lighting_seed"] == 1 and saved["init"] == str(root / "tiny")
     assert saved["policy_config"]["d_model"] == 32  # the --init network (tiny), not the default preset
