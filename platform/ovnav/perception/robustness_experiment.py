@@ -84,7 +84,7 @@ def finetune(args: argparse.Namespace, policy: Path, seed: int, lighting: bool) 
     return run_training(cmd, args.out / "runs" / name, f"the fine-tuning {name}") / "policy"
 
 
-def evaluate_variant(args: argparse.Namespace, policy: Path, seed: int, thresholds: str | None,
+def evaluate_variant(args: argparse.Namespace, variant: str, policy: Path, seed: int, thresholds: str | None,
                      lighting_seed: int | None) -> dict:
     """SR, SPL, collisions, FPR, FNR and mIoU of one policy on predicted masks, eval seed ``seed``.
 
@@ -97,7 +97,7 @@ def evaluate_variant(args: argparse.Namespace, policy: Path, seed: int, threshol
                 "episodes": str(args.episodes), "eval_n": args.eval_n, "max_steps": args.max_steps,
                 "image_size": args.image_size, "segmenter": args.segmenter,
                 "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None}
-    record = args.out / "scores" / f"{_slug(policy)}-t{_slug(thresholds)}-l{lighting_seed}-s{seed}.json"
+    record = args.out / "scores" / f"{variant}-s{seed}.json"
     if record.exists():
         saved = json.loads(record.read_text(encoding="utf-8"))
         if saved["settings"] == settings:
@@ -107,10 +107,6 @@ def evaluate_variant(args: argparse.Namespace, policy: Path, seed: int, threshol
     write_text_atomic(record, json.dumps({"settings": settings, "scores": scores, "episodes": episodes},
                                          indent=2) + "\n")
     return scores
-
-
-def _slug(value) -> str:
-    return "".join(c if c.isalnum() else "_" for c in str(value))[-60:]
 
 
 def _evaluate(args: argparse.Namespace, policy: Path, seed: int, thresholds: str | None,
@@ -189,14 +185,15 @@ def run(args: argparse.Namespace) -> int:
     for variant in [v for v in VARIANTS if v in args.variants]:
         for seed in range(args.seeds):
             if variant == "uncalibrated":
-                scores = evaluate_variant(args, policy, seed, UNCALIBRATED, None)
+                scores = evaluate_variant(args, variant, policy, seed, UNCALIBRATED, None)
             elif variant == "calibrated":
-                scores = evaluate_variant(args, policy, seed, calibrated, None)
+                scores = evaluate_variant(args, variant, policy, seed, calibrated, None)
             elif variant == "fine-tuned":
-                scores = evaluate_variant(args, finetune(args, policy, seed, lighting=False), seed, calibrated, None)
+                tuned = finetune(args, policy, seed, lighting=False)
+                scores = evaluate_variant(args, variant, tuned, seed, calibrated, None)
             else:
-                scores = evaluate_variant(args, finetune(args, policy, seed, lighting=True), seed, calibrated,
-                                          LIGHTING_EVAL_SEED + seed)
+                tuned = finetune(args, policy, seed, lighting=True)
+                scores = evaluate_variant(args, variant, tuned, seed, calibrated, LIGHTING_EVAL_SEED + seed)
             per_seed.setdefault(variant, []).append(scores)
     results = {"segmenter": args.segmenter, "policy": str(policy), "episodes_file": str(args.episodes),
                "eval_n": args.eval_n, "seeds": args.seeds, "finetune_steps": args.finetune_steps,
