@@ -41,6 +41,7 @@ def test_every_variant_per_seed_with_t_tests(files):
     for name in ("ft-s0", "ft-s1", "ft-lighting-s0", "ft-lighting-s1"):
         metadata = json.loads((out / "runs" / name / "policy" / "metadata.json").read_text())
         assert metadata["algorithm"] == "ppo" and "embedded goal masks" in metadata["data"]
+        assert metadata["init"] == str(root / "tiny")  # the policy it was fine-tuned from
     saved = json.loads((out / "runs" / "ft-lighting-s1" / "config.json").read_text())
     assert saved["lighting_seed"] == 1 and saved["init"] == str(root / "tiny")
     assert saved["policy_config"]["d_model"] == 32  # the --init network (tiny), not the default preset

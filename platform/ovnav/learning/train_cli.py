@@ -173,6 +173,8 @@ def run(args: argparse.Namespace) -> int:
             meta = {"data": f"episodes {episodes} ({settings['camera']} camera, teacher {settings['teacher']}, "
                             f"{masks} goal masks)",
                     "run_dir": str(args.out), "ealm_lambda_mode": config.ealm_lambda_mode}
+            if settings.get("init"):
+                meta["init"] = settings["init"]
             trainer = Trainer(config, agent, envs, args.out, ctx, resume=args.resume,
                               progress=not args.no_progress, policy_metadata=meta)
             for note in trainer.notes:
