@@ -68,3 +68,18 @@ def test_a_rerun_reuses_matching_evaluations_and_redoes_changed_ones(files):
     redone = json.loads(records[0].read_text())
     assert redone["settings"]["max_steps"] == 3 and redone["scores"]["sr"] != 0.123
     assert redone["episodes"][0]["steps"] <= 3
+
+
+def test_t_tests_are_undefined_without_spread_and_one_sided_otherwise():
+    from ovnav.perception.robustness_experiment import t_tests
+
+    def seeds(values):
+        return [{"sr": v, "spl": v, "fpr": v, "fnr": v} for v in values]
+
+    rows = {(r["pair"], r["metric"]): r["p_value"] for r in t_tests(
+        {"uncalibrated": seeds([0.1, 0.1, 0.1]), "calibrated": seeds([0.1, 0.1, 0.1]),
+         "fine-tuned": seeds([0.2, 0.3, 0.4])})}
+    assert math.isnan(rows[("calibrated>uncalibrated", "sr")])  # deterministic variants: no test
+    # pooled variance 0.005, t = 0.2 / sqrt(0.005 * 2/3) = 3.464 on 4 degrees of freedom
+    assert rows[("fine-tuned>calibrated", "sr")] == pytest.approx(0.012861, abs=1e-6)
+    assert rows[("fine-tuned>calibrated", "fpr")] == pytest.approx(1 - 0.012861, abs=1e-6)  # H1: lower

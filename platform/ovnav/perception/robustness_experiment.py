@@ -144,7 +144,10 @@ def t_tests(per_seed: dict[str, list[dict]]) -> list[dict]:
             xa, xb = [s[metric] for s in per_seed[after]], [s[metric] for s in per_seed[before]]
             if len(xa) < 2 or len(xb) < 2:
                 continue
-            p = float(ttest_ind(xa, xb, alternative=side).pvalue)
+            if np.ptp(xa) == 0 and np.ptp(xb) == 0:  # no spread at all: the t statistic is undefined
+                p = float("nan")
+            else:
+                p = float(ttest_ind(xa, xb, alternative=side).pvalue)
             rows.append({"pair": f"{after}>{before}", "metric": metric, "alternative": side, "p_value": p})
     return rows
 
