@@ -11,7 +11,7 @@ Variants (each evaluated greedily on the first ``--eval-n`` episodes, once per s
 - ``fine-tuned``: PPO fine-tuning on calibrated predicted masks from the GT-trained policy
   (``platform train --algo ppo --init POLICY --segmenter S --lr 1.5e-5``; GT still drives r_sem
   and L_seg, the mask encoder is frozen), one run per seed. ``--finetune-algo dagger`` fine-tunes
-  by imitation of the teacher instead, a denser signal for budgets far below the paper's 15M steps;
+  by imitating the teacher on the states the student visits instead;
 - ``fine-tuned+lighting``: fine-tuned and evaluated under the H.1 lighting augmentation.
 
 The two variants without training differ across seeds only in the env's seeded randomness, so
@@ -71,8 +71,7 @@ def finetune(args: argparse.Namespace, policy: Path, seed: int, lighting: bool) 
     name = f"ft-lighting-s{seed}" if lighting else f"ft-s{seed}"
     cmd = ["--algo", args.finetune_algo, "--init", str(policy), "--seed", str(seed),
            "--steps", str(args.finetune_steps), "--envs", str(args.envs), "--lr", str(args.finetune_lr),
-           "--episodes", str(args.train_episodes),
-           "--segmenter", args.segmenter, *args.train_arg]
+           "--episodes", str(args.train_episodes), "--segmenter", args.segmenter, *args.train_arg]
     if args.thresholds:
         cmd += ["--segmenter-thresholds", str(args.thresholds)]
     if args.segmenter_weights:
@@ -93,9 +92,8 @@ def evaluate_variant(args: argparse.Namespace, variant: str, policy: Path, seed:
     """
     weights = hashlib.sha256((policy / "model.safetensors").read_bytes()).hexdigest()
     settings = {"policy": str(policy), "weights_sha256": weights, "seed": seed, "thresholds": thresholds,
-                "lighting_seed": lighting_seed,
-                "episodes": str(args.episodes), "eval_n": args.eval_n, "max_steps": args.max_steps,
-                "image_size": args.image_size, "segmenter": args.segmenter,
+                "lighting_seed": lighting_seed, "episodes": str(args.episodes), "eval_n": args.eval_n,
+                "max_steps": args.max_steps, "image_size": args.image_size, "segmenter": args.segmenter,
                 "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None}
     record = args.out / "scores" / f"{variant}-s{seed}.json"
     if record.exists():
