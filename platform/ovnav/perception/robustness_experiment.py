@@ -21,6 +21,7 @@ their spread may be zero; the fine-tuned variants vary by training seed. ``resul
 """
 
 import argparse
+import functools
 import hashlib
 import json
 from pathlib import Path
@@ -109,8 +110,6 @@ def evaluate_variant(args: argparse.Namespace, variant: str, policy: Path, seed:
 
 def _evaluate(args: argparse.Namespace, policy: Path, seed: int, thresholds: str | None,
               lighting_seed: int | None) -> tuple[dict, list[dict]]:
-    import functools
-
     from ovnav.nav.env import EnvConfig
     from ovnav.nav.episodes import load
     from ovnav.nav.evaluate import evaluate
