@@ -1,5 +1,5 @@
-"""Teachers: the frontier explorer's field of view and occlusion, and the expert reaching a goal in
-the other room of the two-room scene."""
+"""Teachers: the frontier explorer's field of view and occlusion, the expert (plain and tolerant)
+reaching a goal in the other room of the two-room scene, and the forward tolerance of a greedy step."""
 
 import math
 
@@ -7,7 +7,9 @@ import numpy as np
 
 from ovnav.nav.env import EnvConfig, ObjectNavEnv
 from ovnav.nav.frontier import visible_cells
-from ovnav.nav.teachers import greedy_step, wrap_rad
+import pytest
+
+from ovnav.nav.teachers import TOLERANT_FORWARD_DEG, greedy_step, wrap_rad
 from ovnav.sim.actions import Action
 
 
@@ -26,10 +28,11 @@ def test_visible_cells_respect_fov_range_and_walls():
     assert far.max() <= 1.5 + 0.05
 
 
-def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings):
+@pytest.mark.parametrize("teacher", ["expert", "expert-tolerant"])
+def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
-    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80), teacher="expert"),
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80), teacher=teacher),
                        episodes=[far], goal_embeddings=embeddings)
     try:
         obs, info = env.reset(seed=0)
@@ -63,5 +66,29 @@ def test_greedy_step_turns_the_short_way(two_rooms_episodes, embeddings):
         assert greedy_step(state.planning_field, state.grid, (x, y, heading)) == Action.MOVE_FORWARD
         assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading + 1.2))) == Action.TURN_RIGHT
         assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading - 1.2))) == Action.TURN_LEFT
+    finally:
+        env.close()
+
+
+def test_forward_tolerance_drives_on_30_deg_off_the_best_heading(two_rooms_episodes, embeddings):
+    path, episodes = two_rooms_episodes
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
+                       goal_embeddings=embeddings)
+    try:
+        env.reset(seed=0)
+        state = env.privileged_state()
+        x, y = 1.4, 0.0  # the middle of the east room: every heading is clear for a move
+        field, grid = state.planning_field, state.grid
+        headings = np.radians(np.arange(0.0, 360.0, 5.0))
+        ends = [field.at(x + 0.25 * math.cos(h), y + 0.25 * math.sin(h)) for h in headings]
+        heading = float(headings[int(np.argmin(ends))])  # the steepest way down the field
+        assert greedy_step(field, grid, (x, y, heading)) == Action.MOVE_FORWARD
+        for off_deg, turn in ((30.0, Action.TURN_RIGHT), (-30.0, Action.TURN_LEFT)):
+            pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
+            assert greedy_step(field, grid, pose) == turn  # the plain step turns to the best heading
+            assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == Action.MOVE_FORWARD
+        for off_deg, turn in ((60.0, Action.TURN_RIGHT), (-60.0, Action.TURN_LEFT)):
+            pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
+            assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == turn
     finally:
         env.close()

@@ -21,6 +21,7 @@ from scipy import ndimage
 from ovnav.nav.geodesic import DistanceField
 from ovnav.nav.teachers import (
     ARRIVED_M,
+    TOLERANT_FORWARD_DEG,
     CollisionMemory,
     PrivilegedState,
     face_or_stop,
@@ -42,6 +43,8 @@ class FrontierConfig:
     near_explored_m: float = 0.3
     """The robot's own surroundings count as seen (it cannot stand somewhere without knowing it)."""
     ray_step_deg: float = 1.0
+    forward_tolerance_deg: float = 0.0
+    """Drive on when the best heading is at most this far from the current one (``greedy_step``)."""
 
 
 def visible_cells(free: np.ndarray, resolution_m: float, cell: tuple[int, int], yaw_rad: float,
@@ -149,7 +152,7 @@ class FrontierExplorer:
             if action is not None:
                 return action
             self.mode = "goal"  # nothing left to explore: the goal's path
-        return move_to_goal(state, self.memory)
+        return move_to_goal(state, self.memory, self.config.forward_tolerance_deg)
 
     def _explore_step(self, state: PrivilegedState) -> Action | None:
         frontier = self.frontiers(state)
@@ -162,9 +165,26 @@ class FrontierExplorer:
                 if self.target_cell is None:
                     return None
             masks = (state.planning_graph.navigable, state.grid.navigable)
-            action = greedy_step(self.target_field, state.grid, state.pose, masks, self.memory)
+            action = greedy_step(self.target_field, state.grid, state.pose, masks, self.memory,
+                                 self.config.forward_tolerance_deg)
             if action is not None:
                 return action
             frontier[self.target_cell] = False  # reached: take the next frontier
             stale = True
         return None
+
+
+class TolerantFrontierExplorer(FrontierExplorer):
+    """The frontier explorer that drives on along headings up to 30 deg off the best one.
+
+    The plain explorer turns unless its heading is the best of the 12 (within 1 cm of progress), so in
+    the states a DAgger student visits nearly every label is a turn whose direction depends on the
+    explorer's hidden frontier target; a student that cannot infer the target learns to spin in place.
+    With ``TOLERANT_FORWARD_DEG`` (30) three headings of twelve say FORWARD in open space.
+    """
+
+    name = "expert-tolerant"
+
+    def __init__(self, seed: int = 0,
+                 config: FrontierConfig = FrontierConfig(forward_tolerance_deg=TOLERANT_FORWARD_DEG)):
+        super().__init__(seed, config)

@@ -1,7 +1,8 @@
 """Teachers: discrete-action experts that see privileged state (true pose, the grid, the episode).
 
 ``TEACHERS`` maps a name to a class: ``expert`` (the paper's frontier explorer,
-``ovnav.nav.frontier``), ``shortest-path`` (follows the goal's geodesic field) and ``random``.
+``ovnav.nav.frontier``), ``expert-tolerant`` (the same, driving on along headings up to 30 deg off the
+best one, for DAgger labels a student can follow), ``shortest-path`` (follows the goal's geodesic field) and ``random``.
 Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Action`` each step;
 ``build_teacher(name, seed)`` makes one. The environment hands out the state with
 ``ObjectNavEnv.privileged_state()``.
@@ -31,6 +32,8 @@ ARRIVED_M = 0.1
 FACING_TOLERANCE_DEG = TURN_STEP_DEG / 2
 HEADING_KEEP_M = 0.01
 """Keep the current heading when its move ends at most this much higher than the best heading's."""
+TOLERANT_FORWARD_DEG = float(TURN_STEP_DEG)
+"""The ``expert-tolerant`` teacher's forward tolerance: one turn step off the best heading still drives on."""
 
 
 @dataclass
@@ -123,9 +126,13 @@ class CollisionMemory:
 
 
 def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float],
-                masks: tuple[np.ndarray, ...] = (), memory: CollisionMemory | None = None) -> Action | None:
+                masks: tuple[np.ndarray, ...] = (), memory: CollisionMemory | None = None,
+                forward_tolerance_deg: float = 0.0) -> Action | None:
     """One move down ``field``: forward when the current heading is (nearly) best, else a turn.
 
+    "Nearly": the current heading's move ends at most ``HEADING_KEEP_M`` higher than the best
+    heading's, or the best heading is at most ``forward_tolerance_deg`` away (and the current move
+    still lowers the field).
     Headings whose move would leave the first of ``masks`` (default: the grid's navigable cells) are
     skipped, then with the next mask if none is left; so are moves ``memory`` saw blocked here.
     Returns None when no heading lowers the field (at its minimum, or stuck).
@@ -150,22 +157,25 @@ def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float
                 best_value, best_k = value, k_signed
         if best_k is None or not best_value < here:
             continue
-        if current_value < here and current_value <= best_value + HEADING_KEEP_M:
+        close_enough = abs(best_k) * TURN_STEP_DEG <= forward_tolerance_deg + 1e-9
+        if current_value < here and (current_value <= best_value + HEADING_KEEP_M or close_enough):
             return Action.MOVE_FORWARD
         return Action.TURN_LEFT if best_k > 0 else Action.TURN_RIGHT
     return None
 
 
-def move_to_goal(state: "PrivilegedState", memory: CollisionMemory | None) -> Action:
+def move_to_goal(state: "PrivilegedState", memory: CollisionMemory | None,
+                 forward_tolerance_deg: float = 0.0) -> Action:
     """Down the planning field to the goal; at the goal (or with no way on) face the object, STOP.
 
     Moves keep to the planning graph's roomy cells when they can, else to any navigable cell. With no
     improving move short of the goal it turns in place (a blocked robot looks for another way).
+    ``forward_tolerance_deg``: as in ``greedy_step``.
     """
     if nearest_viewpoint_m(state) <= ARRIVED_M:
         return face_or_stop(state)
     masks = (state.planning_graph.navigable, state.grid.navigable)
-    action = greedy_step(state.planning_field, state.grid, state.pose, masks, memory)
+    action = greedy_step(state.planning_field, state.grid, state.pose, masks, memory, forward_tolerance_deg)
     if action is not None:
         return action
     if nearest_viewpoint_m(state) <= SUCCESS_RADIUS_M - 0.05:
@@ -238,6 +248,7 @@ class RandomTeacher:
 
 TEACHERS: dict[str, str] = {
     "expert": "ovnav.nav.frontier:FrontierExplorer",
+    "expert-tolerant": "ovnav.nav.frontier:TolerantFrontierExplorer",
     "shortest-path": "ovnav.nav.teachers:ShortestPathTeacher",
     "random": "ovnav.nav.teachers:RandomTeacher",
 }
