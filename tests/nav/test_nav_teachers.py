@@ -92,3 +92,31 @@ def test_forward_tolerance_drives_on_30_deg_off_the_best_heading(two_rooms_episo
             assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == turn
     finally:
         env.close()
+
+
+def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(two_rooms_episodes, embeddings):
+    from dataclasses import replace
+
+    from ovnav.nav.teachers import TOLERANT_ARRIVED_M, build_teacher, nearest_viewpoint_m
+
+    path, episodes = two_rooms_episodes
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
+                       goal_embeddings=embeddings)
+    try:
+        env.reset(seed=0)
+        state = env.privileged_state()
+        viewpoint, instance = state.viewpoints_xy_m[0], state.instance_xy_m[0]
+        away = (viewpoint - instance) / np.linalg.norm(viewpoint - instance)
+        xy = viewpoint + 0.17 * away  # 0.17 m further from the object than the viewpoint
+        facing = math.atan2(*(instance - xy)[::-1])
+        near = replace(state, pose=(float(xy[0]), float(xy[1]), facing))
+        assert 0.1 < nearest_viewpoint_m(near) <= TOLERANT_ARRIVED_M
+        plain, tolerant = build_teacher("expert"), build_teacher("expert-tolerant")
+        plain.reset(near)
+        tolerant.reset(near)
+        assert tolerant.act(near) == Action.STOP
+        assert plain.act(near) != Action.STOP  # it STOPs only within 0.1 m
+        turned = replace(near, pose=(near.pose[0], near.pose[1], wrap_rad(facing + math.pi / 2)))
+        assert tolerant.act(turned) == Action.TURN_RIGHT  # faces the object first
+    finally:
+        env.close()

@@ -45,7 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="render at W x H pixels instead of the profile's (same FOV), e.g. 180x320")
     parser.add_argument("--in-process", action="store_true",
                         help="step the envs in this process instead of one worker process each (contended CPUs)")
-    parser.add_argument("--teacher", default="expert", help="teacher labelling states for DAgger (expert, shortest-path)")
+    parser.add_argument("--teacher", default="expert",
+                        help="teacher labelling states for DAgger (expert, expert-tolerant, shortest-path)")
     parser.add_argument("--init", type=Path, default=None, help="start from this policy checkpoint directory")
     parser.add_argument("--encoder-weights", default=None, help="local weights of the image encoder (SigLIP)")
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")

@@ -21,6 +21,7 @@ from scipy import ndimage
 from ovnav.nav.geodesic import DistanceField
 from ovnav.nav.teachers import (
     ARRIVED_M,
+    TOLERANT_ARRIVED_M,
     TOLERANT_FORWARD_DEG,
     CollisionMemory,
     PrivilegedState,
@@ -45,6 +46,8 @@ class FrontierConfig:
     ray_step_deg: float = 1.0
     forward_tolerance_deg: float = 0.0
     """Drive on when the best heading is at most this far from the current one (``greedy_step``)."""
+    arrived_m: float = ARRIVED_M
+    """Face the object and STOP within this straight distance of a goal viewpoint."""
 
 
 def visible_cells(free: np.ndarray, resolution_m: float, cell: tuple[int, int], yaw_rad: float,
@@ -143,7 +146,7 @@ class FrontierExplorer:
         self.memory.update(state)
         self._observe(state)
         x, y, _ = state.pose
-        if nearest_viewpoint_m(state) <= ARRIVED_M:
+        if nearest_viewpoint_m(state) <= self.config.arrived_m:
             return face_or_stop(state)
         if self.mode == "explore" and state.goal_field.at(x, y) <= self.config.beeline_m:
             self.mode = "goal"
@@ -152,7 +155,7 @@ class FrontierExplorer:
             if action is not None:
                 return action
             self.mode = "goal"  # nothing left to explore: the goal's path
-        return move_to_goal(state, self.memory, self.config.forward_tolerance_deg)
+        return move_to_goal(state, self.memory, self.config.forward_tolerance_deg, self.config.arrived_m)
 
     def _explore_step(self, state: PrivilegedState) -> Action | None:
         frontier = self.frontiers(state)
@@ -175,16 +178,19 @@ class FrontierExplorer:
 
 
 class TolerantFrontierExplorer(FrontierExplorer):
-    """The frontier explorer that drives on along headings up to 30 deg off the best one.
+    """The frontier explorer made easier to imitate: it drives on along headings up to one turn step
+    off the best one, and STOPs anywhere within ``TOLERANT_ARRIVED_M`` of a viewpoint (once facing
+    the object).
 
     The plain explorer turns unless its heading is the best of the 12 (within 1 cm of progress), so in
     the states a DAgger student visits nearly every label is a turn whose direction depends on the
     explorer's hidden frontier target; a student that cannot infer the target learns to spin in place.
-    With ``TOLERANT_FORWARD_DEG`` (30) three headings of twelve say FORWARD in open space.
+    With ``TOLERANT_FORWARD_DEG`` (30) three headings of twelve say FORWARD in open space. And it
+    STOPs only within 0.1 m, so a student inside the 0.25 m success radius is mostly told to move.
     """
 
     name = "expert-tolerant"
 
-    def __init__(self, seed: int = 0,
-                 config: FrontierConfig = FrontierConfig(forward_tolerance_deg=TOLERANT_FORWARD_DEG)):
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=TOLERANT_ARRIVED_M)):
         super().__init__(seed, config)

@@ -2,7 +2,8 @@
 
 ``TEACHERS`` maps a name to a class: ``expert`` (the paper's frontier explorer,
 ``ovnav.nav.frontier``), ``expert-tolerant`` (the same, driving on along headings up to 30 deg off the
-best one, for DAgger labels a student can follow), ``shortest-path`` (follows the goal's geodesic field) and ``random``.
+best one and STOPping anywhere 0.2 m from a viewpoint, for DAgger labels a student can follow),
+``shortest-path`` (follows the goal's geodesic field) and ``random``.
 Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Action`` each step;
 ``build_teacher(name, seed)`` makes one. The environment hands out the state with
 ``ObjectNavEnv.privileged_state()``.
@@ -34,6 +35,9 @@ HEADING_KEEP_M = 0.01
 """Keep the current heading when its move ends at most this much higher than the best heading's."""
 TOLERANT_FORWARD_DEG = float(TURN_STEP_DEG)
 """The ``expert-tolerant`` teacher's forward tolerance: one turn step off the best heading still drives on."""
+TOLERANT_ARRIVED_M = SUCCESS_RADIUS_M - 0.05
+"""The ``expert-tolerant`` teacher faces the object and STOPs this close to a viewpoint: at every
+position where a STOP succeeds but the last 5 cm, so STOP labels are not confined to a 0.1 m disc."""
 
 
 @dataclass
@@ -165,14 +169,15 @@ def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float
 
 
 def move_to_goal(state: "PrivilegedState", memory: CollisionMemory | None,
-                 forward_tolerance_deg: float = 0.0) -> Action:
-    """Down the planning field to the goal; at the goal (or with no way on) face the object, STOP.
+                 forward_tolerance_deg: float = 0.0, arrived_m: float = ARRIVED_M) -> Action:
+    """Down the planning field to the goal; within ``arrived_m`` of a viewpoint (or with no way on)
+    face the object, STOP.
 
     Moves keep to the planning graph's roomy cells when they can, else to any navigable cell. With no
     improving move short of the goal it turns in place (a blocked robot looks for another way).
     ``forward_tolerance_deg``: as in ``greedy_step``.
     """
-    if nearest_viewpoint_m(state) <= ARRIVED_M:
+    if nearest_viewpoint_m(state) <= arrived_m:
         return face_or_stop(state)
     masks = (state.planning_graph.navigable, state.grid.navigable)
     action = greedy_step(state.planning_field, state.grid, state.pose, masks, memory, forward_tolerance_deg)
