@@ -64,3 +64,34 @@ def test_eval_in_two_workers_gives_the_single_process_records(two_rooms_episodes
     assert ids == {e.episode_id for e in two_rooms_episodes[1][2:5]}
     assert main(["eval", "--policy", "expert", "--episodes", str(path), "--start", "6", "--quiet"]) == 2
     assert one["summary"] == two["summary"] and len(two["pictures"]) == 2
+
+
+def test_eval_audit_counts_the_teachers_labels_against_the_actions(two_rooms_episodes, tmp_path, capsys):
+    path, _ = two_rooms_episodes
+    out = tmp_path / "expert.json"
+    assert main(["eval", "--policy", "expert", "--audit-teacher", "expert", "--episodes", str(path), "--n", "2",
+                 "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+    doc = json.loads(out.read_text())
+    audit = doc["summary"]["teacher_audit"]
+    assert audit["teacher"] == "expert"
+    assert audit["steps"] == sum(e["steps"] for e in doc["episodes"])  # one label per action taken
+    assert audit["agreement"] == 1.0  # the deterministic expert does what it labels
+    matrix = audit["matrix"]
+    assert all(matrix[i][j] == 0 for i in range(4) for j in range(4) if i != j)
+    assert matrix[0][0] == 2  # each episode ends with the STOP its teacher asked for
+    assert audit["policy_share"] == audit["teacher_share"]
+    assert abs(audit["policy_turn_share"] - (matrix[2][2] + matrix[3][3]) / audit["steps"]) < 1e-12
+    assert "agreement 1.000" in capsys.readouterr().out
+    out = tmp_path / "random.json"
+    assert main(["eval", "--policy", "random", "--audit-teacher", "expert-tolerant", "--episodes", str(path),
+                 "--n", "1", "--max-steps", "20", "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+    doc = json.loads(out.read_text())
+    record = doc["episodes"][0]
+    assert sum(map(sum, record["action_audit"])) == record["steps"]
+    assert doc["summary"]["teacher_audit"]["agreement"] < 1.0
+    plain = json.loads((tmp_path / "expert.json").read_text())
+    assert "action_audit" in plain["episodes"][0]
+    assert main(["eval", "--policy", "random", "--episodes", str(path), "--n", "1", "--max-steps", "5",
+                 "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+    unaudited = json.loads(out.read_text())
+    assert "teacher_audit" not in unaudited["summary"] and "action_audit" not in unaudited["episodes"][0]

@@ -16,6 +16,7 @@ from tqdm import tqdm
 from ovnav.console import to_json
 from ovnav.errors import UserError
 from ovnav.nav import episodes as episode_io
+from ovnav.nav.action_audit import summarise_audit
 from ovnav.nav.env import EnvConfig
 from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
@@ -49,6 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "instead of taking the most likely one")
     parser.add_argument("--workers", type=int, default=1,
                         help="episodes run in this many processes (same records for deterministic policies)")
+    parser.add_argument("--audit-teacher", default=None, metavar="TEACHER",
+                        help="have this teacher (expert, expert-tolerant, shortest-path) label every state the "
+                             "policy acts in, and count its labels against the actions taken")
     add_segmenter_arguments(parser)
 
 
@@ -64,6 +68,17 @@ def table(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def audit_table(teacher: str, audit: dict) -> str:
+    """The audit's shares: what the policy did, what the teacher would have done, how often they agree."""
+    names = list(audit["policy_share"])
+    lines = [f"\naudited by {teacher} ({audit['steps']} steps): agreement {audit['agreement']:.3f}, "
+             f"turns {audit['policy_turn_share']:.3f} of the policy's actions, "
+             f"{audit['teacher_turn_share']:.3f} of the teacher's labels",
+             f"{'action':<14} {'policy':>7} {'teacher':>8}"]
+    lines += [f"{n:<14} {audit['policy_share'][n]:>7.3f} {audit['teacher_share'][n]:>8.3f}" for n in names]
+    return "\n".join(lines)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise UserError(f"--workers {args.workers}: give 1 or more processes")
@@ -75,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
         episodes = episodes[: args.n]
     seeds = list(range(max(1, args.seeds)))
     config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps,
-                       text_encoder=args.text_encoder, image_size_px=parse_image_size(args.image_size))
+                       text_encoder=args.text_encoder, image_size_px=parse_image_size(args.image_size),
+                       teacher=args.audit_teacher)
     with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
@@ -87,6 +103,10 @@ def run(args: argparse.Namespace) -> int:
         summary["segmentation"] = result.seg_metrics.summary()
         seg = summary["segmentation"]
         print(f"\nsegmenter {args.segmenter}: FPR {seg['fpr']:.3f}  FNR {seg['fnr']:.3f}  mIoU {seg['mean_iou']:.3f}")
+    audit = summarise_audit([r.action_audit for r in result.results])
+    if audit is not None:
+        summary["teacher_audit"] = {"teacher": args.audit_teacher, **audit}
+        print(audit_table(args.audit_teacher, audit))
     if args.json_out:
         out = Path(args.json_out)
         pictures_dir = Path(args.pictures_dir) if args.pictures_dir else out.with_name(out.stem + "_topdown")

@@ -15,6 +15,7 @@ from typing import Any, Callable, Protocol
 import numpy as np
 
 from ovnav.errors import UserError
+from ovnav.nav.action_audit import new_matrix
 from ovnav.nav.env import EnvConfig, ObjectNavEnv
 from ovnav.nav.episodes import Episode
 from ovnav.nav.metrics import EpisodeResult
@@ -78,17 +79,23 @@ class EvalRun:
 
 
 def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, index: int) -> EpisodeResult:
+    """One episode; when the env has a teacher (``EnvConfig.teacher``), its label of every state the
+    policy acts in is counted against the action taken (``EpisodeResult.action_audit``)."""
     obs, info = env.reset(seed=seed * 1_000_003 + index, options={"episode_id": episode.episode_id})
     policy.reset()
+    audit = new_matrix(env.action_space.n) if "teacher_action" in info else None
     terminated = truncated = False
     while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(policy.act(obs, env))
+        action = policy.act(obs, env)
+        if audit is not None:
+            audit[info["teacher_action"], action] += 1
+        obs, _, terminated, truncated, info = env.step(action)
     return EpisodeResult(
         episode_id=episode.episode_id, scene=episode.scene, category=episode.goal_set.category,
         goal_text=episode.goal_text, success=bool(info["success"]), spl=float(info["spl"]),
         collisions=int(info["collisions"]), steps=int(info["step"]), path_m=float(info["path_m"]),
         geodesic_distance_m=episode.geodesic_distance_m, final_distance_m=float(info["distance_to_goal_m"]),
-        seed=seed, stopped=bool(terminated),
+        seed=seed, stopped=bool(terminated), action_audit=None if audit is None else audit.tolist(),
     )
 
 

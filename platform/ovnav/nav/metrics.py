@@ -52,9 +52,15 @@ class EpisodeResult:
     final_distance_m: float
     seed: int
     stopped: bool
+    action_audit: list[list[int]] | None = None
+    """(A, A) counts, row = a teacher's label, column = the action taken (``ovnav.nav.action_audit``);
+    None unless the evaluation audited the policy."""
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        record = asdict(self)
+        if record["action_audit"] is None:
+            del record["action_audit"]
+        return record
 
 
 def _mean_std(values: list[float]) -> dict[str, float]:
