@@ -52,71 +52,61 @@ def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, tea
         env.close()
 
 
-def test_greedy_step_turns_the_short_way(two_rooms_episodes, embeddings):
+@pytest.fixture
+def start_state(two_rooms_episodes, embeddings):
+    """The privileged state at the start of the first two-room episode (its env open meanwhile)."""
     path, episodes = two_rooms_episodes
     env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
                        goal_embeddings=embeddings)
     try:
         env.reset(seed=0)
-        state = env.privileged_state()
-        x, y, _ = state.pose
-        waypoints = state.planning_field.path_from(x, y)
-        ahead = waypoints[min(8, len(waypoints) - 1)]
-        heading = math.atan2(ahead[1] - y, ahead[0] - x)
-        assert greedy_step(state.planning_field, state.grid, (x, y, heading)) == Action.MOVE_FORWARD
-        assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading + 1.2))) == Action.TURN_RIGHT
-        assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading - 1.2))) == Action.TURN_LEFT
+        yield env.privileged_state()
     finally:
         env.close()
 
 
-def test_forward_tolerance_drives_on_30_deg_off_the_best_heading(two_rooms_episodes, embeddings):
-    path, episodes = two_rooms_episodes
-    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
-                       goal_embeddings=embeddings)
-    try:
-        env.reset(seed=0)
-        state = env.privileged_state()
-        x, y = 1.4, 0.0  # the middle of the east room: every heading is clear for a move
-        field, grid = state.planning_field, state.grid
-        headings = np.radians(np.arange(0.0, 360.0, 5.0))
-        ends = [field.at(x + 0.25 * math.cos(h), y + 0.25 * math.sin(h)) for h in headings]
-        heading = float(headings[int(np.argmin(ends))])  # the steepest way down the field
-        assert greedy_step(field, grid, (x, y, heading)) == Action.MOVE_FORWARD
-        for off_deg, turn in ((30.0, Action.TURN_RIGHT), (-30.0, Action.TURN_LEFT)):
-            pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
-            assert greedy_step(field, grid, pose) == turn  # the plain step turns to the best heading
-            assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == Action.MOVE_FORWARD
-        for off_deg, turn in ((60.0, Action.TURN_RIGHT), (-60.0, Action.TURN_LEFT)):
-            pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
-            assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == turn
-    finally:
-        env.close()
+def test_greedy_step_turns_the_short_way(start_state):
+    state = start_state
+    x, y, _ = state.pose
+    waypoints = state.planning_field.path_from(x, y)
+    ahead = waypoints[min(8, len(waypoints) - 1)]
+    heading = math.atan2(ahead[1] - y, ahead[0] - x)
+    assert greedy_step(state.planning_field, state.grid, (x, y, heading)) == Action.MOVE_FORWARD
+    assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading + 1.2))) == Action.TURN_RIGHT
+    assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading - 1.2))) == Action.TURN_LEFT
 
 
-def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(two_rooms_episodes, embeddings):
+def test_forward_tolerance_drives_on_30_deg_off_the_best_heading(start_state):
+    x, y = 1.4, 0.0  # the middle of the east room: every heading is clear for a move
+    field, grid = start_state.planning_field, start_state.grid
+    headings = np.radians(np.arange(0.0, 360.0, 5.0))
+    ends = [field.at(x + 0.25 * math.cos(h), y + 0.25 * math.sin(h)) for h in headings]
+    heading = float(headings[int(np.argmin(ends))])  # the steepest way down the field
+    assert greedy_step(field, grid, (x, y, heading)) == Action.MOVE_FORWARD
+    for off_deg, turn in ((30.0, Action.TURN_RIGHT), (-30.0, Action.TURN_LEFT)):
+        pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
+        assert greedy_step(field, grid, pose) == turn  # the plain step turns to the best heading
+        assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == Action.MOVE_FORWARD
+    for off_deg, turn in ((60.0, Action.TURN_RIGHT), (-60.0, Action.TURN_LEFT)):
+        pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
+        assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == turn
+
+
+def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(start_state):
     from dataclasses import replace
 
     from ovnav.nav.teachers import TOLERANT_ARRIVED_M, build_teacher, nearest_viewpoint_m
 
-    path, episodes = two_rooms_episodes
-    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
-                       goal_embeddings=embeddings)
-    try:
-        env.reset(seed=0)
-        state = env.privileged_state()
-        viewpoint, instance = state.viewpoints_xy_m[0], state.instance_xy_m[0]
-        away = (viewpoint - instance) / np.linalg.norm(viewpoint - instance)
-        xy = viewpoint + 0.17 * away  # 0.17 m further from the object than the viewpoint
-        facing = math.atan2(*(instance - xy)[::-1])
-        near = replace(state, pose=(float(xy[0]), float(xy[1]), facing))
-        assert 0.1 < nearest_viewpoint_m(near) <= TOLERANT_ARRIVED_M
-        plain, tolerant = build_teacher("expert"), build_teacher("expert-tolerant")
-        plain.reset(near)
-        tolerant.reset(near)
-        assert tolerant.act(near) == Action.STOP
-        assert plain.act(near) != Action.STOP  # it STOPs only within 0.1 m
-        turned = replace(near, pose=(near.pose[0], near.pose[1], wrap_rad(facing + math.pi / 2)))
-        assert tolerant.act(turned) == Action.TURN_RIGHT  # faces the object first
-    finally:
-        env.close()
+    viewpoint, instance = start_state.viewpoints_xy_m[0], start_state.instance_xy_m[0]
+    away = (viewpoint - instance) / np.linalg.norm(viewpoint - instance)
+    xy = viewpoint + 0.17 * away  # 0.17 m further from the object than the viewpoint
+    facing = math.atan2(*(instance - xy)[::-1])
+    near = replace(start_state, pose=(float(xy[0]), float(xy[1]), facing))
+    assert 0.1 < nearest_viewpoint_m(near) <= TOLERANT_ARRIVED_M
+    plain, tolerant = build_teacher("expert"), build_teacher("expert-tolerant")
+    plain.reset(near)
+    tolerant.reset(near)
+    assert tolerant.act(near) == Action.STOP
+    assert plain.act(near) != Action.STOP  # it STOPs only within 0.1 m
+    turned = replace(near, pose=(near.pose[0], near.pose[1], wrap_rad(facing + math.pi / 2)))
+    assert tolerant.act(turned) == Action.TURN_RIGHT  # faces the object first
