@@ -5,8 +5,8 @@ the audit says how: ``platform eval --audit-teacher expert`` has the teacher lab
 every episode (the env's ``info["teacher_action"]``), and each ``EpisodeResult.action_audit`` holds
 an (A, A) count matrix, row = the teacher's label, column = the action the policy took (the order of
 ``ovnav.sim.actions.Action``: STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT[, LOOK_UP, LOOK_DOWN]).
-``summarise_audit`` pools the matrices and reports the shares that showed the shipped policy's
-failure (turning in place in 91 % of its steps, because 90 % of the labels there were turns).
+``summarise_audit`` pools the matrices and reports the shares that showed the session-3 policy's
+failure (turning in place in 91 % of its steps, where 90 % of the labels were turns too).
 """
 
 from typing import Any
@@ -34,9 +34,7 @@ def summarise_audit(matrices: list[Any]) -> dict[str, Any] | None:
     if not given:
         return None
     total = np.sum(given, axis=0)
-    steps = int(total.sum())
-    if steps == 0:
-        return {"steps": 0, "matrix": total.tolist()}
+    steps = int(total.sum())  # every episode acts at least once
     names = [Action(i).name for i in range(total.shape[0])]
     taken, labelled = total.sum(axis=0) / steps, total.sum(axis=1) / steps
     return {

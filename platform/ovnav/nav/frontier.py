@@ -185,8 +185,9 @@ class TolerantFrontierExplorer(FrontierExplorer):
     The plain explorer turns unless its heading is the best of the 12 (within 1 cm of progress), so in
     the states a DAgger student visits nearly every label is a turn whose direction depends on the
     explorer's hidden frontier target; a student that cannot infer the target learns to spin in place.
-    With ``TOLERANT_FORWARD_DEG`` (30) three headings of twelve say FORWARD in open space. And it
-    STOPs only within 0.1 m, so a student inside the 0.25 m success radius is mostly told to move.
+    With ``TOLERANT_FORWARD_DEG`` (30) three headings of twelve say FORWARD in open space. The plain
+    explorer also STOPs only within 0.1 m, so a student inside the 0.25 m success radius is mostly
+    told to move on.
     """
 
     name = "expert-tolerant"
