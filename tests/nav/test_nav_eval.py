@@ -71,10 +71,10 @@ def test_eval_audit_counts_the_teachers_labels_against_the_actions(two_rooms_epi
     out = tmp_path / "expert.json"
     assert main(["eval", "--policy", "expert", "--audit-teacher", "expert", "--episodes", str(path), "--n", "2",
                  "--json", str(out), "--pictures", "0", "--quiet"]) == 0
-    doc = json.loads(out.read_text())
-    audit = doc["summary"]["teacher_audit"]
+    expert = json.loads(out.read_text())
+    audit = expert["summary"]["teacher_audit"]
     assert audit["teacher"] == "expert"
-    assert audit["steps"] == sum(e["steps"] for e in doc["episodes"])  # one label per action taken
+    assert audit["steps"] == sum(e["steps"] for e in expert["episodes"])  # one label per action taken
     assert audit["agreement"] == 1.0  # the deterministic expert does what it labels
     matrix = audit["matrix"]
     assert all(matrix[i][j] == 0 for i in range(4) for j in range(4) if i != j)
@@ -89,8 +89,7 @@ def test_eval_audit_counts_the_teachers_labels_against_the_actions(two_rooms_epi
     record = doc["episodes"][0]
     assert sum(map(sum, record["action_audit"])) == record["steps"]
     assert doc["summary"]["teacher_audit"]["agreement"] < 1.0
-    plain = json.loads((tmp_path / "expert.json").read_text())
-    assert "action_audit" in plain["episodes"][0]
+    assert "action_audit" in expert["episodes"][0]
     assert main(["eval", "--policy", "random", "--episodes", str(path), "--n", "1", "--max-steps", "5",
                  "--json", str(out), "--pictures", "0", "--quiet"]) == 0
     unaudited = json.loads(out.read_text())

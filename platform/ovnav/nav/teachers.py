@@ -35,9 +35,11 @@ HEADING_KEEP_M = 0.01
 """Keep the current heading when its move ends at most this much higher than the best heading's."""
 TOLERANT_FORWARD_DEG = float(TURN_STEP_DEG)
 """The ``expert-tolerant`` teacher's forward tolerance: one turn step off the best heading still drives on."""
-TOLERANT_ARRIVED_M = SUCCESS_RADIUS_M - 0.05
-"""The ``expert-tolerant`` teacher faces the object and STOPs this close to a viewpoint: at every
-position where a STOP succeeds but the last 5 cm, so STOP labels are not confined to a 0.1 m disc."""
+SURE_SUCCESS_M = SUCCESS_RADIUS_M - 0.05
+"""A STOP this close to a viewpoint succeeds with 5 cm to spare."""
+TOLERANT_ARRIVED_M = SURE_SUCCESS_M
+"""The ``expert-tolerant`` teacher faces the object and STOPs this close to a viewpoint, so its STOP
+labels are not confined to a 0.1 m disc."""
 
 
 @dataclass
@@ -183,7 +185,7 @@ def move_to_goal(state: "PrivilegedState", memory: CollisionMemory | None,
     action = greedy_step(state.planning_field, state.grid, state.pose, masks, memory, forward_tolerance_deg)
     if action is not None:
         return action
-    if nearest_viewpoint_m(state) <= SUCCESS_RADIUS_M - 0.05:
+    if nearest_viewpoint_m(state) <= SURE_SUCCESS_M:
         return face_or_stop(state)
     return Action.TURN_LEFT
 
