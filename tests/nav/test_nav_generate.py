@@ -61,3 +61,16 @@ def test_cli_generate_and_disjoint_scenes(two_rooms, tmp_path, capsys):
                  "--out", str(tmp_path / "val.json"), "--disjoint-from", str(out)]) == 2
     assert "are used there too" in capsys.readouterr().err
     assert not (tmp_path / "val.json").exists()
+
+
+def test_shipped_training_episodes_never_use_an_evaluation_scene():
+    from ovnav.paths import SCENES_DIR
+
+    folder = SCENES_DIR / "episodes"
+    held_out = {e.scene for split in ("val_seen", "val_seen_synonyms", "val_unseen")
+                for e in episode_io.load(folder / f"{split}.json.gz")}
+    assert held_out == {"apartment_4", "apartment_5"}
+    for name in ("train.json.gz", "train_28.json.gz"):
+        scenes = {e.scene for e in episode_io.load(folder / name)}
+        assert not scenes & held_out, name
+    assert len(scenes) == 28

@@ -7,9 +7,11 @@ from ovnav.errors import UserError
 from ovnav.paths import SCENES_DIR
 from ovnav.scenes.checks import check_scene, penetrations
 from ovnav.scenes.generator import generate
-from ovnav.scenes.library import resolve_scene, shipped_scenes
+from ovnav.nav.generate import scene_names
+from ovnav.scenes.library import resolve_scene, shipped_names, shipped_scenes
 
 SCENES = shipped_scenes()
+TRAIN_ONLY = sorted((SCENES_DIR / "train").glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
 
 
 def test_shipped_scenes_exist():
@@ -42,6 +44,22 @@ def test_shipped_apartments_are_the_generator_output(seed):
     assert (SCENES_DIR / f"apartment_{seed}.xml").read_bytes() == scene.xml
     for relative, data in scene.files.items():
         assert (SCENES_DIR / relative).read_bytes() == data
+
+
+def test_training_only_apartments_are_generator_output_and_go_by_their_name_under_scenes():
+    """'platform scenes generate --seed N --out scenes/train' for N in 6..29."""
+    assert [p.stem for p in TRAIN_ONLY] == [f"apartment_{seed}" for seed in range(6, 30)]
+    for path in (TRAIN_ONLY[0], TRAIN_ONLY[-1]):  # all 24 would take about 35 s
+        scene = generate(int(path.stem.split("_")[1]))
+        assert path.read_bytes() == scene.xml
+        for relative, data in scene.files.items():
+            assert (path.parent / relative).read_bytes() == data
+    assert resolve_scene("train/apartment_6") == TRAIN_ONLY[0]
+    assert scene_names([str(SCENES_DIR / "train")])[:2] == ["train/apartment_10", "train/apartment_11"]
+    assert scene_names([str(TRAIN_ONLY[0])]) == ["train/apartment_6"]
+    assert not any(name.startswith("train") for name in shipped_names())
+    with pytest.raises(UserError, match="neither a file nor a shipped scene"):
+        resolve_scene("../scenes/apartment_0")
 
 
 def test_resolve_scene_by_name_and_path():

@@ -228,6 +228,9 @@ def scene_names(spec: list[str]) -> list[str]:
 
 
 def _short_name(path: Path) -> str:
-    """A shipped scene by its name (portable across checkouts), any other by its absolute path."""
+    """A scene under ``scenes/`` by its name there (``apartment_0``, ``train/apartment_6``: portable
+    across checkouts), any other by its absolute path."""
     path = path.resolve()
-    return path.stem if path.parent == SCENES_DIR.resolve() else str(path)
+    if path.is_relative_to(SCENES_DIR.resolve()):
+        return path.relative_to(SCENES_DIR.resolve()).with_suffix("").as_posix()
+    return str(path)

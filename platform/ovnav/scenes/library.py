@@ -17,7 +17,8 @@ def shipped_names() -> list[str]:
 
 
 def resolve_scene(name_or_path: str | Path) -> Path:
-    """The scene file a user means: a shipped name (``apartment_0``, ``studio``) or a path to an MJCF.
+    """The scene file a user means: a shipped name (``apartment_0``, ``studio``, or a path under
+    ``scenes/`` such as ``train/apartment_6`` for the training-only apartments) or a path to an MJCF.
 
     Raises ``UserError`` listing the shipped names when neither matches.
     """
@@ -26,7 +27,7 @@ def resolve_scene(name_or_path: str | Path) -> Path:
     if path.is_file():
         return path.resolve()
     shipped = SCENES_DIR / (text if text.endswith(".xml") else f"{text}.xml")
-    if "/" not in text and shipped.is_file():
+    if not path.is_absolute() and ".." not in path.parts and shipped.is_file():
         return shipped
     raise UserError(
         f"scene {text!r} is neither a file nor a shipped scene; give a path to an MJCF file or one of: "
