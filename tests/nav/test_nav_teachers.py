@@ -1,5 +1,6 @@
-"""Teachers: the frontier explorer's field of view and occlusion, the expert (plain and tolerant)
-reaching a goal in the other room of the two-room scene, and the forward tolerance of a greedy step."""
+"""Teachers: the frontier explorer's field of view and occlusion, the expert (plain, tolerant and
+sighted) reaching a goal in the other room of the two-room scene, the forward tolerance of a greedy
+step, and the sighted explorer heading for the goal only once it has been in view."""
 
 import math
 
@@ -28,7 +29,7 @@ def test_visible_cells_respect_fov_range_and_walls():
     assert far.max() <= 1.5 + 0.05
 
 
-@pytest.mark.parametrize("teacher", ["expert", "expert-tolerant"])
+@pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted"])
 def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
@@ -110,3 +111,30 @@ def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(start_state):
     assert plain.act(near) != Action.STOP  # it STOPs only within 0.1 m
     turned = replace(near, pose=(near.pose[0], near.pose[1], wrap_rad(facing + math.pi / 2)))
     assert tolerant.act(turned) == Action.TURN_RIGHT  # faces the object first
+
+
+def test_sighted_expert_heads_for_the_goal_only_once_it_was_in_view(start_state):
+    from dataclasses import replace
+
+    from ovnav.nav.teachers import SIGHTED_FRACTION, build_teacher
+
+    x, y, _ = start_state.pose
+    near = [p for p in start_state.planning_field.path_from(x, y)
+            if 0.5 < start_state.goal_field.at(*p) < 3.0]  # well inside the 3.5 m beeline radius
+    unseen = replace(start_state, pose=(float(near[0][0]), float(near[0][1]), 0.0), goal_view_fraction=0.0)
+    tolerant, sighted = build_teacher("expert-tolerant"), build_teacher("expert-sighted")
+    for teacher in (tolerant, sighted):
+        teacher.reset(unseen)
+        teacher.act(unseen)
+    assert tolerant.mode == "goal"  # within beeline_m, seen or not
+    assert sighted.mode == "explore" and not sighted.sighted
+    glimpse = replace(unseen, goal_view_fraction=SIGHTED_FRACTION / 2)
+    sighted.act(glimpse)
+    assert sighted.mode == "explore"  # too few pixels to count as seen
+    saved = sighted.get_state()
+    sighted.act(replace(unseen, goal_view_fraction=SIGHTED_FRACTION))
+    assert sighted.mode == "goal" and sighted.sighted
+    sighted.set_state(saved, unseen)  # an exact resume restores "not yet seen"
+    assert sighted.mode == "explore" and not sighted.sighted
+    sighted.act(unseen)
+    assert sighted.mode == "explore"

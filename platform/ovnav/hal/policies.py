@@ -90,6 +90,8 @@ class ExpertPolicy:
 
     def act(self, obs: dict[str, Any]) -> Decision:
         self._state.pose = tuple(float(v) for v in self.robot.world.pose())
+        mask = obs.get("goal_mask")
+        self._state.goal_view_fraction = 0.0 if mask is None else float(np.asarray(mask, bool).mean())
         action = self.teacher.act(self._state)
         self._state.step += 1
         return Decision(Action(int(action)))

@@ -58,7 +58,8 @@ class EnvConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
     text_encoder: str = "minilm"
     teacher: str | None = None
-    """``expert``, ``shortest-path``, ``random`` or None: puts ``teacher_action`` into every info."""
+    """A ``TEACHERS`` name (``expert``, ``expert-tolerant``, ``expert-sighted``, ``shortest-path``,
+    ``random``) or None: puts ``teacher_action`` into every info."""
     look_actions: bool = False
     """Also offer LOOK_UP / LOOK_DOWN (action space of 6 instead of 4)."""
     episode_order: str = "random"
@@ -140,6 +141,7 @@ class ObjectNavEnv(gym.Env):
         self.episode: Episode | None = None
         self.trajectory_xy_m: list[tuple[float, float]] = []
         self._last_rgb: np.ndarray | None = None
+        self._goal_view_fraction = 0.0
 
     # -- scenes and goals -------------------------------------------------------------------------
     def _load_scene(self, name: str) -> _Scene:
@@ -313,6 +315,7 @@ class ObjectNavEnv(gym.Env):
         frame = self._scene.renderer.render(self._scene.world.data)
         mask = (frame.category_id == self._category_id).astype(np.uint8)
         self._last_rgb = frame.rgb
+        self._goal_view_fraction = float(mask.mean())
         obs = {
             "rgb": frame.rgb,
             "goal_mask": mask,
@@ -360,6 +363,7 @@ class ObjectNavEnv(gym.Env):
             hfov_deg=self.camera.hfov_deg,
             step=self._steps,
             last_collided=self._last_collided,
+            goal_view_fraction=self._goal_view_fraction,
         )
 
     def _close_scene(self) -> None:

@@ -22,6 +22,7 @@ from ovnav.nav.geodesic import DistanceField
 from ovnav.nav.teachers import (
     ARRIVED_M,
     TOLERANT_ARRIVED_M,
+    SIGHTED_FRACTION,
     TOLERANT_FORWARD_DEG,
     CollisionMemory,
     PrivilegedState,
@@ -148,7 +149,7 @@ class FrontierExplorer:
         x, y, _ = state.pose
         if nearest_viewpoint_m(state) <= self.config.arrived_m:
             return face_or_stop(state)
-        if self.mode == "explore" and state.goal_field.at(x, y) <= self.config.beeline_m:
+        if self.mode == "explore" and self._may_head_for_goal(state):
             self.mode = "goal"
         if self.mode == "explore":
             action = self._explore_step(state)
@@ -156,6 +157,10 @@ class FrontierExplorer:
                 return action
             self.mode = "goal"  # nothing left to explore: the goal's path
         return move_to_goal(state, self.memory, self.config.forward_tolerance_deg, self.config.arrived_m)
+
+    def _may_head_for_goal(self, state: PrivilegedState) -> bool:
+        """Leave exploration for the goal's path: within ``beeline_m`` (geodesic) of a viewpoint."""
+        return state.goal_field.at(*state.pose[:2]) <= self.config.beeline_m
 
     def _explore_step(self, state: PrivilegedState) -> Action | None:
         frontier = self.frontiers(state)
@@ -195,3 +200,36 @@ class TolerantFrontierExplorer(FrontierExplorer):
     def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
             forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=TOLERANT_ARRIVED_M)):
         super().__init__(seed, config)
+
+
+class SightedFrontierExplorer(TolerantFrontierExplorer):
+    """The tolerant explorer that heads for the goal only once it has been in view: some frame of the
+    episode showed it on at least ``SIGHTED_FRACTION`` of its pixels (``PrivilegedState.goal_view_fraction``).
+
+    The frontier explorers leave exploration within ``beeline_m`` (3.5 m geodesic) of a viewpoint,
+    seen or not, so they turn towards goals behind walls, a label no student can infer from its
+    frames. This one explores until the goal mask shows the goal, and from then on follows its path
+    from any distance. It still STOPs only when near a viewpoint and facing the object.
+    """
+
+    name = "expert-sighted"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=TOLERANT_ARRIVED_M)):
+        super().__init__(seed, config)
+        self.sighted = False
+
+    def reset(self, state: PrivilegedState) -> None:
+        super().reset(state)
+        self.sighted = False
+
+    def get_state(self) -> dict:
+        return {**super().get_state(), "sighted": self.sighted}
+
+    def set_state(self, saved: dict, state: PrivilegedState) -> None:
+        super().set_state(saved, state)
+        self.sighted = bool(saved["sighted"])
+
+    def _may_head_for_goal(self, state: PrivilegedState) -> bool:
+        self.sighted = self.sighted or state.goal_view_fraction >= SIGHTED_FRACTION
+        return self.sighted

@@ -3,6 +3,7 @@
 ``TEACHERS`` maps a name to a class: ``expert`` (the paper's frontier explorer,
 ``ovnav.nav.frontier``), ``expert-tolerant`` (the same, driving on along headings up to 30 deg off the
 best one and STOPping anywhere 0.2 m from a viewpoint, for DAgger labels a student can follow),
+``expert-sighted`` (the tolerant one, heading for the goal only once it has been in view),
 ``shortest-path`` (follows the goal's geodesic field) and ``random``.
 Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Action`` each step;
 ``build_teacher(name, seed)`` makes one. The environment hands out the state with
@@ -40,6 +41,9 @@ SURE_SUCCESS_M = SUCCESS_RADIUS_M - 0.05
 TOLERANT_ARRIVED_M = SURE_SUCCESS_M
 """The ``expert-tolerant`` teacher faces the object and STOPs this close to a viewpoint, so its STOP
 labels are not confined to a 0.1 m disc."""
+SIGHTED_FRACTION = 1e-3
+"""The ``expert-sighted`` teacher has seen the goal once this share of a frame shows it (14 pixels of
+a 90 x 160 frame, 230 of 360 x 640)."""
 
 
 @dataclass
@@ -67,6 +71,9 @@ class PrivilegedState:
     step: int
     last_collided: bool = False
     """The step that led here was a blocked forward move."""
+    goal_view_fraction: float = 0.0
+    """Share of the current frame's pixels that show the goal category (the GT goal mask the policy
+    gets), 0 where no frame is known."""
 
 
 class Teacher(Protocol):
@@ -256,6 +263,7 @@ class RandomTeacher:
 TEACHERS: dict[str, str] = {
     "expert": "ovnav.nav.frontier:FrontierExplorer",
     "expert-tolerant": "ovnav.nav.frontier:TolerantFrontierExplorer",
+    "expert-sighted": "ovnav.nav.frontier:SightedFrontierExplorer",
     "shortest-path": "ovnav.nav.teachers:ShortestPathTeacher",
     "random": "ovnav.nav.teachers:RandomTeacher",
 }
