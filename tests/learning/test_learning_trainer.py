@@ -1,7 +1,9 @@
 """The training loop on a toy corridor: DAgger learns, every algorithm runs, resume is exact,
-checkpoints are atomic, and two gloo ranks keep identical parameters."""
+checkpoints are atomic, two gloo ranks keep identical parameters, and a signal to one rank stops
+both inside the rollout with a checkpoint of the state it started from."""
 
 import os
+import signal
 import socket
 from pathlib import Path
 
@@ -135,6 +137,53 @@ def test_two_gloo_ranks_keep_identical_parameters(tmp_path):
     assert not torch.equal(p0, initial)
     assert read_metrics(tmp_path)["critic_only"] == [0.0, 1.0]
     assert ckpt.read_checkpoint(tmp_path / "checkpoint.pt")["counters"]["world_size"] == 2
+
+
+class _SignalledCorridor(CorridorVecEnv):
+    """Sends its own process SIGTERM at batched step ``signal_at_step`` (counting from 1)."""
+
+    def __init__(self, num_envs: int, seed: int, signal_at_step: int | None):
+        super().__init__(num_envs, seed)
+        self.signal_at_step, self.steps = signal_at_step, 0
+
+    def step(self, actions):
+        self.steps += 1
+        if self.steps == self.signal_at_step:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return super().step(actions)
+
+
+SIGNAL_AT_STEP = 2 * 16 + 5  # inside the third rollout of 16 steps
+
+
+def _signalled_rank_main(rank: int, world: int, port: int, out_dir: str) -> None:
+    os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK=str(rank), WORLD_SIZE=str(world),
+                      LOCAL_RANK=str(rank))
+    torch.set_num_threads(1)
+    ctx = D.init_distributed("cpu")
+    config = _config(algo="dagger", total_steps=2 * 4 * 16 * 6, checkpoint_every=100)  # no periodic checkpoint
+    env = _SignalledCorridor(config.num_envs, seed=10 + rank, signal_at_step=SIGNAL_AT_STEP if rank == 0 else None)
+    trainer = Trainer(config, MLPAgent(obs_dim=env.max_d + 1, seed=0), env, Path(out_dir), ctx, progress=False)
+    trainer.train()
+    torch.save({"params": _params(trainer), "steps": env.steps}, Path(out_dir) / f"stopped{rank}.pt")
+    D.shutdown(ctx)
+
+
+def test_a_signal_to_one_rank_stops_both_inside_the_rollout_and_saves_its_start(tmp_path):
+    """torchrun kills its workers 30 s after forwarding a signal, so a stop cannot wait for the update."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    mp.spawn(_signalled_rank_main, args=(2, port, str(tmp_path)), nprocs=2, join=True)
+    ranks = [torch.load(tmp_path / f"stopped{r}.pt") for r in range(2)]
+    assert [r["steps"] for r in ranks] == [SIGNAL_AT_STEP] * 2  # both left at the signalled step
+    payload = ckpt.read_checkpoint(tmp_path / "checkpoint.pt")
+    assert payload["counters"] == {"update": 2, "env_steps": 2 * 2 * 4 * 16, "world_size": 2}
+    saved = MLPAgent(obs_dim=5, seed=1).network
+    saved.load_state_dict(payload["network"])
+    torch.testing.assert_close(torch.cat([p.flatten() for p in saved.parameters()]), ranks[0]["params"],
+                               rtol=0, atol=0)
+    torch.testing.assert_close(ranks[0]["params"], ranks[1]["params"], rtol=0, atol=0)
 
 
 def test_teacher_driven_steps_follow_the_beta_schedule(tmp_path):

@@ -90,7 +90,9 @@ class Trainer:
         self.timings = {"env_s": 0.0, "inference_s": 0.0, "update_s": 0.0}
         self.notes: list[str] = []
         self._stop = False
-        self._snapshot: dict | None = None
+        self._boundary: dict | None = None
+        """This rank's ``_local_state`` at the last update boundary: what a checkpoint holds, so a stop
+        inside a rollout saves the state the rollout started from."""
         _seed_all(config.seed + ctx.rank)
         if resume:
             self._resume()
@@ -146,7 +148,7 @@ class Trainer:
                 self._finished.append((float(ep["success"]), float(ep["spl"]), float(ep["collisions"])))
             self.episode_step = torch.where(dones_t, 0, self.episode_step + 1)
             self._observe(obs)
-            if self._stop and not self.ctx.enabled:
+            if self._agreed_stop():  # every rank steps in lockstep, so all of them leave at this step
                 return False
         self.storage.last_value = self.pending_values.clone()
         return True
@@ -165,8 +167,7 @@ class Trainer:
         bar = _progress_bar(self.num_updates * self.steps_per_update, self.env_steps) if self.progress else None
         last: dict[str, Any] = {}
         try:
-            if not self.ctx.enabled:
-                self._snapshot = self._checkpoint_payload(self._local_state())
+            self._boundary = self._local_state()
             while self.update < self.num_updates:
                 t_start = time.perf_counter()
                 timings_before = dict(self.timings)
@@ -228,10 +229,8 @@ class Trainer:
             self.logger.log(self.update, self.env_steps, values)
         if self.on_update is not None and self.ctx.is_main:
             self.on_update({"update": self.update, "env_steps": self.env_steps, **values})
-        due = self.update % self.config.checkpoint_every == 0
-        if not self.ctx.enabled:
-            self._snapshot = self._checkpoint_payload(self._local_state())
-        if due:
+        self._boundary = self._local_state()
+        if self.update % self.config.checkpoint_every == 0:
             self._write_checkpoint()
         return values
 
@@ -278,10 +277,8 @@ class Trainer:
         if self.replay is not None:  # first, so that a kill in between leaves a checkpoint older than it
             ckpt.write_atomic({"update": self.update, "replay": self.replay.state_dict()}, self._replay_path())
             D.barrier(self.ctx)
-        if self.ctx.enabled:
-            payload = self._checkpoint_payload(D.all_gather_objects(self.ctx, self._local_state()))
-        else:
-            payload = self._snapshot
+        local = self._boundary
+        payload = self._checkpoint_payload(D.all_gather_objects(self.ctx, local) if self.ctx.enabled else local)
         if self.ctx.is_main:
             ckpt.write_atomic(payload, self.run_dir / ckpt.CHECKPOINT_NAME)
             if final and hasattr(self.agent, "save_policy"):
