@@ -113,11 +113,23 @@ def test_checkpoint_write_is_atomic(tmp_path):
         ckpt.read_checkpoint(path)
 
 
-def _rank_main(rank: int, world: int, port: int, out_dir: str) -> None:
+def _join_gloo(rank: int, world: int, port: int) -> D.DistContext:
     os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK=str(rank), WORLD_SIZE=str(world),
                       LOCAL_RANK=str(rank))
     torch.set_num_threads(1)
-    ctx = D.init_distributed("cpu")
+    return D.init_distributed("cpu")
+
+
+def _spawn_two_ranks(rank_main, out_dir: Path) -> None:
+    """Run ``rank_main(rank, 2, port, out_dir)`` in two processes joined over gloo on a free port."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    mp.spawn(rank_main, args=(2, port, str(out_dir)), nprocs=2, join=True)
+
+
+def _rank_main(rank: int, world: int, port: int, out_dir: str) -> None:
+    ctx = _join_gloo(rank, world, port)
     # dagrl: a DAgger update, then a critic-only update (the actor gets zero gradients, not none)
     config = _config(algo="dagrl", total_steps=2 * 4 * 16 * 2, dagrl_switch_steps=1, dagrl_critic_warmup_updates=1)
     trainer = _trainer(Path(out_dir), config, ctx=ctx)
@@ -127,10 +139,7 @@ def _rank_main(rank: int, world: int, port: int, out_dir: str) -> None:
 
 
 def test_two_gloo_ranks_keep_identical_parameters(tmp_path):
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    mp.spawn(_rank_main, args=(2, port, str(tmp_path)), nprocs=2, join=True)
+    _spawn_two_ranks(_rank_main, tmp_path)
     p0, p1 = torch.load(tmp_path / "params0.pt"), torch.load(tmp_path / "params1.pt")
     torch.testing.assert_close(p0, p1, rtol=0, atol=0)
     initial = _params(_trainer(tmp_path / "fresh", _config()))
@@ -157,10 +166,7 @@ SIGNAL_AT_STEP = 2 * 16 + 5  # inside the third rollout of 16 steps
 
 
 def _signalled_rank_main(rank: int, world: int, port: int, out_dir: str) -> None:
-    os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), RANK=str(rank), WORLD_SIZE=str(world),
-                      LOCAL_RANK=str(rank))
-    torch.set_num_threads(1)
-    ctx = D.init_distributed("cpu")
+    ctx = _join_gloo(rank, world, port)
     config = _config(algo="dagger", total_steps=2 * 4 * 16 * 6, checkpoint_every=100)  # no periodic checkpoint
     env = _SignalledCorridor(config.num_envs, seed=10 + rank, signal_at_step=SIGNAL_AT_STEP if rank == 0 else None)
     trainer = Trainer(config, MLPAgent(obs_dim=env.max_d + 1, seed=0), env, Path(out_dir), ctx, progress=False)
@@ -171,10 +177,7 @@ def _signalled_rank_main(rank: int, world: int, port: int, out_dir: str) -> None
 
 def test_a_signal_to_one_rank_stops_both_inside_the_rollout_and_saves_its_start(tmp_path):
     """torchrun kills its workers 30 s after forwarding a signal, so a stop cannot wait for the update."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    mp.spawn(_signalled_rank_main, args=(2, port, str(tmp_path)), nprocs=2, join=True)
+    _spawn_two_ranks(_signalled_rank_main, tmp_path)
     ranks = [torch.load(tmp_path / f"stopped{r}.pt") for r in range(2)]
     assert [r["steps"] for r in ranks] == [SIGNAL_AT_STEP] * 2  # both left at the signalled step
     payload = ckpt.read_checkpoint(tmp_path / "checkpoint.pt")
