@@ -277,8 +277,8 @@ class Trainer:
         if self.replay is not None:  # first, so that a kill in between leaves a checkpoint older than it
             ckpt.write_atomic({"update": self.update, "replay": self.replay.state_dict()}, self._replay_path())
             D.barrier(self.ctx)
-        local = self._boundary
-        payload = self._checkpoint_payload(D.all_gather_objects(self.ctx, local) if self.ctx.enabled else local)
+        local = D.all_gather_objects(self.ctx, self._boundary) if self.ctx.enabled else self._boundary
+        payload = self._checkpoint_payload(local)
         if self.ctx.is_main:
             ckpt.write_atomic(payload, self.run_dir / ckpt.CHECKPOINT_NAME)
             if final and hasattr(self.agent, "save_policy"):

@@ -21,8 +21,8 @@ from scipy import ndimage
 from ovnav.nav.geodesic import DistanceField
 from ovnav.nav.teachers import (
     ARRIVED_M,
-    TOLERANT_ARRIVED_M,
     SIGHTED_FRACTION,
+    TOLERANT_ARRIVED_M,
     TOLERANT_FORWARD_DEG,
     CollisionMemory,
     PrivilegedState,
@@ -146,7 +146,6 @@ class FrontierExplorer:
             self.reset(state)
         self.memory.update(state)
         self._observe(state)
-        x, y, _ = state.pose
         if nearest_viewpoint_m(state) <= self.config.arrived_m:
             return face_or_stop(state)
         if self.mode == "explore" and self._may_head_for_goal(state):
