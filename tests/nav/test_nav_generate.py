@@ -70,7 +70,7 @@ def test_shipped_training_episodes_never_use_an_evaluation_scene():
     held_out = {e.scene for split in ("val_seen", "val_seen_synonyms", "val_unseen")
                 for e in episode_io.load(folder / f"{split}.json.gz")}
     assert held_out == {"apartment_4", "apartment_5"}
-    for name in ("train.json.gz", "train_28.json.gz"):
-        scenes = {e.scene for e in episode_io.load(folder / name)}
+    train = {name: {e.scene for e in episode_io.load(folder / name)} for name in ("train.json.gz", "train_28.json.gz")}
+    for name, scenes in train.items():
         assert not scenes & held_out, name
-    assert len(scenes) == 28
+    assert len(train["train.json.gz"]) == 4 and len(train["train_28.json.gz"]) == 28

@@ -4,10 +4,10 @@ import mujoco
 import pytest
 
 from ovnav.errors import UserError
+from ovnav.nav.generate import scene_names
 from ovnav.paths import SCENES_DIR
 from ovnav.scenes.checks import check_scene, penetrations
 from ovnav.scenes.generator import generate
-from ovnav.nav.generate import scene_names
 from ovnav.scenes.library import resolve_scene, shipped_names, shipped_scenes
 
 SCENES = shipped_scenes()
