@@ -47,3 +47,16 @@ def test_goals_are_visible_or_absent(studio_views):
         if len(visible_categories(ids)):
             assert seen in visible_categories(ids)
         assert not (ids == unseen).any()
+
+
+def test_views_draw_their_render_size_from_the_given_long_sides():
+    from ovnav.sim.camera import PROFILES
+
+    ovon = PROFILES["ovon"]
+    with SceneViewRenderer(SCENES_DIR / "studio.xml", profiles=(ovon,), view_long_sides_px=(160, 224)) as views:
+        frames = views.render(np.random.default_rng(2), 8, 64)
+        long_sides_px = {long_side for _, long_side in views._renderers}
+    assert frames.rgb.shape == (8, 64, 64, 3)
+    assert long_sides_px == {160, 224}  # 8 views used both: the policy's 90x160 frame and the 224 px render
+    with pytest.raises(ValueError, match="long side must be >= 16 px"):
+        SceneViewRenderer(SCENES_DIR / "studio.xml", view_long_sides_px=(8,))

@@ -75,3 +75,17 @@ def test_confidence_shapes_and_synonyms(views, segmenter):
     assert 0.0 <= confidence.min() and confidence.max() <= 1.0
     result = segmenter.segment(rgb, "couch")
     assert result.category == "sofa" and result.mask.shape == rgb.shape[:2]
+
+
+def test_calibration_at_the_navigation_image_size_records_it(tmp_path):
+    import json
+
+    from ovnav.cli import main
+
+    out = tmp_path / "thresholds.json"
+    status = main(["calibrate", "--segmenter", "embedded", "--scenes", "studio", "--frames-per-scene", "3",
+                   "--image-size", "90x160", "--out", str(out), "--json"])
+    saved = json.loads(out.read_text())
+    assert status == 0
+    assert saved["calibration"]["image_size_px"] == [90, 160]
+    assert saved["calibration"]["frames"] >= 3  # an absent goal per view, a visible one when any

@@ -3,7 +3,8 @@
     platform calibrate --segmenter embedded --episodes scenes/episodes/train.json.gz --n 60
     platform calibrate --segmenter yoloe --scenes apartment_0 apartment_1 --frames-per-scene 120
 
-Frames are rendered at the camera profile's full resolution (as the env gives them). They come
+Frames are rendered at the camera profile's full resolution (as the env gives them), or at
+``--image-size`` (calibrate at the size the policy is evaluated at: ``90x160``). They come
 from an episode file (per episode: the start pose turned through 12 headings of 30 deg, plus up to
 two goal viewpoints facing the nearest goal instance; the goal is the episode's text) or, with
 ``--scenes``, from random navigable views of scenes, each scored for one visible goal (when any) and
@@ -41,6 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n", type=int, default=60, help="episodes to use from --episodes (evenly spaced)")
     parser.add_argument("--frames-per-scene", type=int, default=120, help="views per scene with --scenes")
     parser.add_argument("--camera", default="ovon", help="camera profile of the rendered views")
+    parser.add_argument("--image-size", default=None, metavar="WxH",
+                        help="render the views at this size (as 'platform eval --image-size' does; "
+                             "default: the camera profile's own resolution)")
     parser.add_argument("--lighting-seed", type=int, default=None,
                         help="apply the H.1 lighting augmentation to the views (seeded)")
     parser.add_argument("--min-frames", type=int, default=5, help="fewer frames than this keep the default")
@@ -136,9 +140,12 @@ def _text(result: dict, path: Path) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from ovnav.perception.augmentation import LightingAugmentation
-    from ovnav.sim.camera import profile
+    from ovnav.sim.camera import parse_image_size, profile
 
     camera = profile(args.camera)
+    image_size_px = parse_image_size(args.image_size)
+    if image_size_px is not None:
+        camera = camera.with_resolution(*image_size_px)
     segmenter = build_segmenter(args.segmenter, weights=args.segmenter_weights)
     default = type(segmenter).DEFAULT_THRESHOLD
     segmenter.thresholds = Thresholds(default, {})  # score every frame uncalibrated
@@ -158,7 +165,8 @@ def run(args: argparse.Namespace) -> int:
     thresholds = calibrate(frames, default, THRESHOLD_GRID, segmenter.mask_at, args.min_frames)
     result = report(frames, thresholds, default, segmenter.mask_at)
     out = args.out or default_thresholds_path(args.segmenter)
-    calibration = {**source, "camera": args.camera, "lighting_seed": args.lighting_seed, "frames": len(frames),
+    calibration = {**source, "camera": args.camera, "image_size_px": [camera.width_px, camera.height_px],
+                   "lighting_seed": args.lighting_seed, "frames": len(frames),
                    "before": result["before"], "after": result["after"]}
     save_thresholds(out, args.segmenter, default, thresholds, calibration)
     emit({"thresholds": thresholds, "criterion": CRITERION, "out": out, **result}, args.json, _text(result, out))

@@ -5,7 +5,9 @@ navigable cells of the scene's occupancy grid with a random heading and the moun
 of one of the camera profiles (the benchmark's ``ovon`` or the robot's ``zedx``), jittered. Before
 each view the scene's lights and materials are randomised (light intensities, tints of every
 material and geom colour, now and then a fully random colour for walls and floor); optionally the
-appendix H.1 lighting augmentation is applied to the RGB afterwards. Frames are resized to a square
+appendix H.1 lighting augmentation is applied to the RGB afterwards. Each view is rendered with its
+longer side at one of the renderer's render sizes (224 px by default; 160 px is the policy's 90 x 160
+navigation frame, upsampled like the segmenter upsamples it at run time), then resized to a square
 ``size_px`` (RGB with area averaging, category ids with nearest neighbour), the segmenter's input.
 
 ``sample_goals`` picks evaluation goals per frame: a visible category or an absent one.
@@ -82,8 +84,11 @@ class SceneViewRenderer:
 
     def __init__(self, scene_path: str | Path, profiles: tuple[CameraProfile, ...] = (PROFILES["ovon"],
                                                                                      PROFILES["zedx"]),
-                 long_side_px: int | None = RENDER_LONG_SIDE_PX) -> None:
-        """``long_side_px``: render size of the longer image side (None: the profiles' own resolution)."""
+                 long_side_px: int | None = RENDER_LONG_SIDE_PX,
+                 view_long_sides_px: tuple[int, ...] | None = None) -> None:
+        """``long_side_px``: render size of the longer image side in ``render_pose`` (None: the profiles'
+        own resolution); ``view_long_sides_px``: the sizes random views (``render``) draw from, one per
+        view (default: ``long_side_px`` alone)."""
         from ovnav.sim.renderer import CameraRenderer
 
         self.scene_path = Path(scene_path)
@@ -98,14 +103,13 @@ class SceneViewRenderer:
             raise ValueError(f"{self.scene_path}: no navigable cell to put a camera on")
         self.profiles = profiles
         self.long_side_px = long_side_px
+        self.view_long_sides_px = tuple(view_long_sides_px or (long_side_px,))
+        if any(side is not None and side < 16 for side in self.view_long_sides_px):
+            raise ValueError(f"view render sizes {self.view_long_sides_px}: each long side must be >= 16 px")
         self._camera_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, RIG_CAMERA)
         self._mocap = int(self.model.body_mocapid[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, RIG_BODY)])
         self._renderer_class = CameraRenderer
-        self._renderers: dict[str, CameraRenderer] = {}
-        for p in profiles:
-            width, height = _render_size(p, long_side_px)
-            self._renderers[p.name] = CameraRenderer(self.model, RIG_CAMERA, width, height, self.labels,
-                                                     depth=False)
+        self._renderers: dict[tuple[str, int | None], CameraRenderer] = {}
         self._base = (self.model.mat_rgba.copy(), self.model.geom_rgba.copy(), self.model.light_diffuse.copy(),
                       self.model.light_ambient.copy(), self.model.vis.headlight.diffuse.copy(),
                       self.model.vis.headlight.ambient.copy(), self.model.geom_matid.copy())
@@ -160,28 +164,37 @@ class SceneViewRenderer:
         The camera sits at the profile's mount height; the image has the profile's aspect with the
         longer side ``long_side_px`` (or the profile's resolution).
         """
-        if profile.name not in self._renderers:
-            width, height = _render_size(profile, self.long_side_px)
-            self._renderers[profile.name] = self._renderer_class(self.model, RIG_CAMERA, width, height,
-                                                                 self.labels, depth=False)
+        renderer = self._renderer(profile, self.long_side_px)
         self.data.mocap_pos[self._mocap] = (x_m, y_m, profile.mount_height_m)
         self.data.mocap_quat[self._mocap] = camera_quat(yaw_rad, math.radians(profile.pitch_deg + pitch_deg))
         self.model.cam_fovy[self._camera_id] = profile.vfov_deg
         mujoco.mj_forward(self.model, self.data)
-        frame = self._renderers[profile.name].render(self.data)
+        frame = renderer.render(self.data)
         return frame.rgb, frame.category_id
+
+    def _renderer(self, profile: CameraProfile, long_side_px: int | None):
+        """The (cached) offscreen renderer of ``profile`` with its longer side at ``long_side_px``."""
+        key = (profile.name, long_side_px)
+        if key not in self._renderers:
+            width, height = _render_size(profile, long_side_px)
+            self._renderers[key] = self._renderer_class(self.model, RIG_CAMERA, width, height, self.labels,
+                                                        depth=False)
+        return self._renderers[key]
 
     def render(self, rng: np.random.Generator, count: int, size_px: int, randomise: bool = True,
                lighting: LightingAugmentation | None = None) -> Frames:
-        """``count`` random views at ``size_px`` square; ``lighting`` (if given) augments about half of them."""
+        """``count`` random views at ``size_px`` square, each rendered at a size drawn from
+        ``view_long_sides_px``; ``lighting`` (if given) augments about half of them."""
         rgb = np.empty((count, size_px, size_px, 3), np.uint8)
         ids = np.empty((count, size_px, size_px), np.uint8)
         for i in range(count):
             profile = self.profiles[rng.integers(len(self.profiles))]
             if randomise:
                 self.randomise_appearance(rng)
+            sides = self.view_long_sides_px
+            long_side_px = sides[rng.integers(len(sides))] if len(sides) > 1 else sides[0]
             self.place_camera(rng, profile)
-            frame = self._renderers[profile.name].render(self.data)
+            frame = self._renderer(profile, long_side_px).render(self.data)
             image = cv2.resize(frame.rgb, (size_px, size_px), interpolation=cv2.INTER_AREA)
             if lighting is not None and rng.random() < 0.5:
                 image = lighting(image)
@@ -211,13 +224,15 @@ def _render_size(profile: CameraProfile, long_side_px: int | None) -> tuple[int,
 
 
 def render_scenes(scene_paths: list[Path], frames_per_scene: int, size_px: int, seed: int,
-                  randomise: bool = True, lighting_seed: int | None = None) -> Frames:
-    """Render ``frames_per_scene`` views of every scene (seeded); lighting augmentation if ``lighting_seed``."""
+                  randomise: bool = True, lighting_seed: int | None = None,
+                  long_sides_px: tuple[int, ...] = (RENDER_LONG_SIDE_PX,)) -> Frames:
+    """Render ``frames_per_scene`` views of every scene (seeded), each at a render size drawn from
+    ``long_sides_px`` (longer side); lighting augmentation if ``lighting_seed``."""
     rng = np.random.default_rng(seed)
     lighting = None if lighting_seed is None else LightingAugmentation(lighting_seed)
     parts = []
     for path in scene_paths:
-        with SceneViewRenderer(path) as views:
+        with SceneViewRenderer(path, view_long_sides_px=long_sides_px) as views:
             parts.append(views.render(rng, frames_per_scene, size_px, randomise, lighting))
     return concat(parts)
 

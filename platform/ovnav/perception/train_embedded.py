@@ -66,6 +66,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2, help="torch CPU threads")
     parser.add_argument("--input-px", type=int, default=EmbeddedConfig.input_px)
+    parser.add_argument("--render-long-side", type=int, nargs="+", default=[dataset.RENDER_LONG_SIDE_PX],
+                        metavar="PX", help="render each view with its longer side at one of these sizes "
+                                           "(160: the policy's 90x160 navigation frames), then resize to --input-px")
     parser.add_argument("--out", type=Path, default=segmenter_dir("embedded"), help="folder to write the weights to")
 
 
@@ -174,7 +177,8 @@ def _write_card(out: Path, info: dict) -> None:
         "",
         f"- command: `{info['command']}`",
         f"- training scenes: {', '.join(info['scenes'])}; held-out scenes: {', '.join(info['val_scenes'])}",
-        f"- views: {info['train_frames']} training, {info['val_frames']} held-out, {info['input_px']} px square",
+        f"- views: {info['train_frames']} training, {info['val_frames']} held-out, rendered with the longer side at "
+        f"{' or '.join(str(px) for px in info['render_long_side_px'])} px, then {info['input_px']} px square",
         f"- trained goal categories: {info['categories']} ({info['trained_categories']}); names and synonyms",
         f"- {info['steps']} steps in {info['train_minutes']:.1f} min wall, "
         f"{info['train_cpu_minutes']:.1f} min CPU time "
@@ -183,9 +187,13 @@ def _write_card(out: Path, info: dict) -> None:
         "## Held-out views (one goal per view, visible or absent; appendix H.2 metrics)",
         "",
         f"- threshold {best['threshold']}: mean IoU {best['mean_iou']:.3f}, FPR {best['fpr']:.3f}, "
-        f"FNR {best['fnr']:.3f} over {best['frames']} views",
-        "",
+        f"FNR {best['fnr']:.3f} over {best['frames']} views (epoch {info['best_epoch']})",
     ]
+    start = info["init_validation"]
+    if start is not None:
+        lines.append(f"- the head it continued from, on the same views: threshold {start['threshold']}: mean IoU "
+                     f"{start['mean_iou']:.3f}, FPR {start['fpr']:.3f}, FNR {start['fnr']:.3f}")
+    lines.append("")
     write_text_atomic(out / "card.md", "\n".join(lines))
 
 
@@ -234,10 +242,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"features of {train_count} + {len(val)} views from {args.cache}", flush=True)
     else:
         started = time.time()
+        sides = tuple(args.render_long_side)
         train = dataset.render_scenes(train_paths, args.frames_per_scene, args.input_px, args.seed,
-                                      lighting_seed=args.seed + 1)
+                                      lighting_seed=args.seed + 1, long_sides_px=sides)
         val = dataset.render_scenes(val_paths, args.val_frames_per_scene, args.input_px, args.seed + 1000,
-                                    lighting_seed=args.seed + 1001)
+                                    lighting_seed=args.seed + 1001, long_sides_px=sides)
         train_count = len(train)
         print(f"rendered {len(train)} + {len(val)} views in {time.time() - started:.0f} s", flush=True)
         started = time.time()
@@ -268,8 +277,27 @@ def run(args: argparse.Namespace) -> int:
         return max((time.time() - started) / budget_s, (time.process_time() - cpu_started) / cpu_budget_s)
 
     steps_per_epoch = max(1, len(train_columns) // args.batch)
-    best_score, best_state, best_val, step, epoch = -math.inf, None, None, 0, 0
-    started = time.time()
+    best = {"score": -math.inf, "state": None, "validation": None, "epoch": None}
+    step, epoch = 0, 0
+
+    def score_held_out() -> None:
+        """Score the head on the held-out views; keep it when it is the best so far."""
+        model.eval()
+        scores = evaluate(model, val_columns, val, val_goals, goal_vectors, args.positive_weight)
+        model.train()
+        threshold, metrics = max(scores.items(), key=lambda kv: selection_score(kv[1]))
+        total = metrics.total
+        print(f"epoch {epoch} step {step} | held-out t={threshold}: mIoU {total.mean_iou:.3f}"
+              f" FPR {total.fpr:.3f} FNR {total.fnr:.3f} ({time.time() - started:.0f} s)", flush=True)
+        if selection_score(metrics) > best["score"]:
+            best.update(score=selection_score(metrics), epoch=epoch,
+                        state={k: v.clone() for k, v in model.head.state_dict().items()},
+                        validation={"threshold": threshold, **total.summary()})
+
+    started, initial_validation = time.time(), None
+    if args.init is not None:
+        score_held_out()  # epoch 0: the head it continues from, kept unless training beats it
+        initial_validation = {k: v for k, v in best["validation"].items() if k != "per_category"}
     while spent() < 1.0:
         order = torch.randperm(len(train_columns), generator=generator)
         for b in range(steps_per_epoch):
@@ -290,19 +318,10 @@ def run(args: argparse.Namespace) -> int:
         epoch += 1
         if epoch % args.eval_every and spent() < 1.0:
             continue
-        model.eval()
-        scores = evaluate(model, val_columns, val, val_goals, goal_vectors, args.positive_weight)
-        model.train()
-        threshold, metrics = max(scores.items(), key=lambda kv: selection_score(kv[1]))
-        total = metrics.total
-        print(f"epoch {epoch} step {step} loss {loss.item():.4f} | held-out t={threshold}: mIoU {total.mean_iou:.3f}"
-              f" FPR {total.fpr:.3f} FNR {total.fnr:.3f} ({time.time() - started:.0f} s)", flush=True)
-        if selection_score(metrics) > best_score:
-            best_score = selection_score(metrics)
-            best_state = {k: v.clone() for k, v in model.head.state_dict().items()}
-            best_val = {"threshold": threshold, **total.summary()}
+        print(f"epoch {epoch} step {step} loss {loss.item():.4f}", flush=True)
+        score_held_out()
 
-    model.head.load_state_dict(best_state)
+    model.head.load_state_dict(best["state"])
     with torch.no_grad():
         # prior correction: BCE with positives weighted w learns odds w times the true odds, so the
         # saved bias subtracts log(w) and the shipped sigmoid estimates the unweighted probability
@@ -317,7 +336,10 @@ def run(args: argparse.Namespace) -> int:
         "train_minutes": (time.time() - started) / 60,
         "train_cpu_minutes": (time.process_time() - cpu_started) / 60, "threads": args.threads, "seed": args.seed,
         "init": None if args.init is None else str(args.init),
-        "validation": {k: v for k, v in best_val.items() if k != "per_category"},
+        "render_long_side_px": list(args.render_long_side),
+        "validation": {k: v for k, v in best["validation"].items() if k != "per_category"},
+        "best_epoch": best["epoch"],
+        "init_validation": initial_validation,
         "config": asdict(config),
     }
     args.out.mkdir(parents=True, exist_ok=True)
