@@ -78,3 +78,24 @@ def test_wrap_env_without_a_predicting_segmenter_keeps_gt_masks():
     lit = wrap_env(ScriptedEnv(), "gt", lighting_seed=0)
     obs, _ = lit.reset()
     assert obs["goal_mask"].sum() == 9 and "gt_goal_mask" not in _
+
+
+def test_a_resized_mask_keeps_the_pixels_that_are_at_least_half_covered():
+    from ovnav.perception.predicted_masks import resize_mask
+
+    mask = np.zeros((4, 4), bool)
+    mask[0, 0:2] = True  # top-left 2x2 cell: half covered -> on
+    mask[2, 2] = True  # bottom-right cell: a quarter -> off
+    mask[0:2, 3] = True  # top-right cell: half -> on
+    assert resize_mask(mask, (2, 2)).tolist() == [[1, 1], [0, 0]]
+    assert resize_mask(mask, (4, 4)).dtype == np.uint8
+
+
+def test_a_segmenter_view_at_another_size_gets_the_same_lighting_and_its_mask_fits_the_frame():
+    obs, info = ScriptedEnv().reset()
+    big = np.repeat(np.repeat(obs["rgb"], 2, axis=0), 2, axis=1)  # the same view at twice the size
+    plain, plain_info = predicted_observation(obs, info, RedSegmenter(), segmenter_rgb=big)
+    assert plain["goal_mask"].shape == (H, W) and plain["goal_mask"].sum() == 9 and plain_info["seg_outcome"] == "TP"
+    assert np.array_equal(plain["rgb"], obs["rgb"])  # the policy keeps its own frame
+    lit, _ = predicted_observation(obs, info, RedSegmenter(), LightingAugmentation(seed=3), segmenter_rgb=big)
+    assert np.array_equal(lit["rgb"], LightingAugmentation(seed=3)(obs["rgb"]))  # the first draw's factors

@@ -83,6 +83,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None,
         "segmenter_thresholds": str(args.segmenter_thresholds) if args.segmenter_thresholds else None,
         "lighting_seed": args.lighting_seed,
+        "segmenter_image_size_px": list(parse_image_size(args.segmenter_image_size) or []) or None,
     }
     return config, settings
 
@@ -98,7 +99,8 @@ def env_wrapper(settings: dict):
     return functools.partial(wrap_env, segmenter=settings.get("segmenter"),
                              weights=settings.get("segmenter_weights"),
                              thresholds=settings.get("segmenter_thresholds"),
-                             lighting_seed=settings.get("lighting_seed"))
+                             lighting_seed=settings.get("lighting_seed"),
+                             segmenter_image_size_px=settings.get("segmenter_image_size_px"))
 
 
 def policy_config_of(settings: dict):

@@ -114,7 +114,8 @@ def run(args: argparse.Namespace) -> int:
         doc = {"policy": args.policy, "sample": args.sample, "episodes_file": args.episodes, "start": args.start,
                "camera": args.camera,
                "image_size": args.image_size,
-               "segmenter": args.segmenter or "gt", "lighting_seed": args.lighting_seed,
+               "segmenter": args.segmenter or "gt", "segmenter_image_size": args.segmenter_image_size,
+               "lighting_seed": args.lighting_seed,
                "summary": summary, "pictures": [str(p) for p in written],
                "episodes": [r.to_dict() for r in result.results]}
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -133,8 +133,18 @@ class LightingAugmentation:
 
     def __call__(self, rgb: np.ndarray) -> np.ndarray:
         """(H, W, 3) uint8 RGB -> (H, W, 3) uint8 RGB, with fresh random factors."""
-        rgb = np.asarray(rgb)
-        if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
-            raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {rgb.dtype} {rgb.shape}")
-        out = self.apply_float(rgb.astype(np.float32) / 255.0)
+        out = self.apply_float(_unit_float(rgb))
         return np.round(out * 255.0).astype(np.uint8)
+
+    def again(self, rgb: np.ndarray) -> np.ndarray:
+        """(H, W, 3) uint8 RGB with the factors of the last call (the same view at another size)."""
+        if self.last_params is None:
+            raise ValueError("again() needs an earlier call that drew the factors")
+        return np.round(apply_params(_unit_float(rgb), self.last_params) * 255.0).astype(np.uint8)
+
+
+def _unit_float(rgb: np.ndarray) -> np.ndarray:
+    rgb = np.asarray(rgb)
+    if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {rgb.dtype} {rgb.shape}")
+    return rgb.astype(np.float32) / 255.0

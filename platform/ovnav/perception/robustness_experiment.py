@@ -58,6 +58,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-steps", type=int, default=500, help="evaluation episode step cap")
     p.add_argument("--workers", type=int, default=1, help="evaluation processes (episodes are dealt to them)")
     p.add_argument("--image-size", default=None, metavar="WxH", help="render size for fine-tuning and eval")
+    p.add_argument("--segmenter-image-size", default=None, metavar="WxH",
+                   help="the segmenter's view at this size in evaluation (see platform eval)")
     p.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     p.add_argument("--train-arg", action="append", default=[],
                    help="extra option for every fine-tuning 'platform train' (repeat; e.g. --train-arg=--in-process)")
@@ -96,6 +98,8 @@ def evaluate_variant(args: argparse.Namespace, variant: str, policy: Path, seed:
                 "lighting_seed": lighting_seed, "episodes": str(args.episodes), "eval_n": args.eval_n,
                 "max_steps": args.max_steps, "image_size": args.image_size, "segmenter": args.segmenter,
                 "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None}
+    if args.segmenter_image_size is not None:  # absent otherwise, so earlier records still match
+        settings["segmenter_image_size"] = args.segmenter_image_size
     record = args.out / "scores" / f"{variant}-s{seed}.json"
     if record.exists():
         saved = json.loads(record.read_text(encoding="utf-8"))
@@ -121,7 +125,8 @@ def _evaluate(args: argparse.Namespace, policy: Path, seed: int, thresholds: str
     config = EnvConfig(episodes=str(args.episodes), image_size_px=parse_image_size(args.image_size),
                        max_steps=args.max_steps)
     wrap = functools.partial(wrap_env, segmenter=args.segmenter, weights=args.segmenter_weights,
-                             thresholds=thresholds, lighting_seed=lighting_seed)
+                             thresholds=thresholds, lighting_seed=lighting_seed,
+                             segmenter_image_size_px=parse_image_size(args.segmenter_image_size))
     run = evaluate(config, episodes, str(policy), [seed], wrap=wrap, workers=args.workers)
     summary, seg = summarise(run.results), run.seg_metrics.summary()
     scores = {"sr": summary["sr"]["mean"], "spl": summary["spl"]["mean"],
