@@ -53,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
-def _episode_views(episodes, camera, n: int):
+def episode_views(episodes, camera, n: int):
     """(rgb, category_ids, goal_text) of each episode's start headings and goal viewpoints."""
     from ovnav.perception.dataset import SceneViewRenderer
     from ovnav.scenes.library import resolve_scene
@@ -156,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
         episodes, split, _ = episode_io.load_with_info(args.episodes)
         if not episodes:
             raise UserError(f"{args.episodes}: no episodes to calibrate on")
-        views = _episode_views(episodes, camera, args.n)
+        views = episode_views(episodes, camera, args.n)
         source = {"episodes": str(args.episodes), "split": split, "n": min(args.n, len(episodes))}
     else:
         views = _scene_views(args.scenes, camera, args.frames_per_scene, args.seed)
