@@ -42,6 +42,13 @@ def test_expert_reaches_sequential_goals_and_records(sim_run):
     assert len(rec.topic(T.RGB)) == len(rec.topic(T.GOAL_MASK)) == len(rec.topic(T.LIDAR)) == n
     assert any(np.frombuffer(m.message.data, np.uint8).any() for m in rec.topic(T.GOAL_MASK))  # GT goal masks seen
     assert len(rec.topic(T.CMD_VEL)) == n - 2
+    commands = iter(rec.topic(T.CMD_VEL))
+    expected_bump = 0
+    for step in steps:  # the policy's bump input is whether the previous move was a blocked forward move
+        assert step.message["bumped"] == (0 if step.message["step"] == 0 else expected_bump)
+        if step.message["action"] != 0:
+            command = next(commands).message
+            expected_bump = int(command["collided"] and step.message["action"] == 1)
     poses = [(m.message.translation.x, m.message.translation.y) for m in rec.topic(T.TF)]
     assert np.linalg.norm(np.subtract(poses[-1], poses[0])) > 0.5
     import cv2

@@ -76,14 +76,17 @@ def test_blocked_forward_moves_are_collisions(two_rooms_episodes, embeddings):
     episode = episode_io.Episode("wall", gs, "vase", (-0.30, -0.5), 0.0, 4.0, "val_unseen")
     env = _env(two_rooms_episodes[0], embeddings, episodes=[episode])
     try:
-        env.reset(seed=0)
-        collided, terms = [], []
+        obs, _ = env.reset(seed=0)
+        assert obs["bumped"] == 0
+        collided, terms, bumped = [], [], []
         for a in [Action.MOVE_FORWARD, Action.MOVE_FORWARD, Action.TURN_LEFT, Action.MOVE_FORWARD]:
-            _, reward, _, _, info = env.step(a)
+            obs, reward, _, _, info = env.step(a)
             collided.append(info["collided"])
+            bumped.append(obs["bumped"])
             terms.append(info["reward_terms"])
             assert reward == pytest.approx(sum(info["reward_terms"].values()))
         assert collided[:3] == [True, True, False]  # a turn never counts
+        assert bumped == [int(c) for c in collided]  # the policy's bump input is this step's collision
         assert info["collisions"] == sum(collided)
         assert [t["collision"] for t in terms[:3]] == [-0.003, -0.003, 0.0]
         assert env.privileged_state().pose[0] < -0.05 - 0.17 + 0.01  # the robot did not pass the wall

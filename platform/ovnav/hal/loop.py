@@ -1,6 +1,7 @@
 """The navigation loop shared by every backend: sequential language goals, policy, motion, recording.
 
-Per step: observation -> goal mask (a segmenter, or the recorded mask in replay) -> policy ->
+Per step: observation -> goal mask (a segmenter, or the recorded mask in replay), the previous action and
+whether it was a blocked forward move (``bumped``) -> policy ->
 the discrete action executed closed loop on odometry (``ovnav.hal.motion``) -> the next step. A goal
 ends when the policy says STOP or after ``max_steps``; then the next goal starts from where the robot
 stands (the paper's real-robot demo). Everything the policy saw and did can go to an MCAP
@@ -95,12 +96,14 @@ def run_navigation(robot: Robot, policy, goals: list[str], masker: Masker, execu
             result.goals.append(record)
             start_s = robot.now_s()
             prev: Action | None = None
+            bumped = False
             for step in range(max_steps):
                 obs = robot.get_observation()
                 if lidar_map is not None and obs.get("lidar_points") is not None:
                     lidar_map.add(obs["lidar_points"], (obs["odom.x_m"], obs["odom.y_m"], obs["odom.yaw_rad"]))
                 obs["goal_mask"] = masker(obs, goal)
-                obs.update(goal_embedding=embedding, prev_action=prev_action_token(prev), goal_text=goal)
+                obs.update(goal_embedding=embedding, prev_action=prev_action_token(prev), bumped=int(bumped),
+                           goal_text=goal)
                 t0 = time.perf_counter()
                 decision = policy.act(obs)
                 inference_s = time.perf_counter() - t0
@@ -120,7 +123,8 @@ def run_navigation(robot: Robot, policy, goals: list[str], masker: Masker, execu
                     record.stopped = True
                     break
                 action_result, sent = executor(decision.action)
-                record.collisions += int(action_result.collided and decision.action == Action.MOVE_FORWARD)
+                bumped = bool(action_result.collided and decision.action == Action.MOVE_FORWARD)
+                record.collisions += int(bumped)
                 record.path_m += abs(action_result.moved_m)
                 odom = robot.get_odometry()
                 result.trajectory_odom.append((odom["odom.x_m"], odom["odom.y_m"], odom["odom.yaw_rad"]))
@@ -151,4 +155,5 @@ def _record_step(recorder, t_ns: int, obs: dict, decision, goal: str, goal_index
                               "probs": None if decision.probs is None else [float(p) for p in decision.probs],
                               "value": decision.value}, t_ns)
     recorder.write(T.STEP, {"goal": goal, "goal_index": goal_index, "step": step, "action": int(decision.action),
-                            "action_name": decision.action.name, "prev_action": int(obs["prev_action"])}, t_ns)
+                            "action_name": decision.action.name, "prev_action": int(obs["prev_action"]),
+                            "bumped": int(obs["bumped"])}, t_ns)

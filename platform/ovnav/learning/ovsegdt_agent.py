@@ -2,7 +2,8 @@
 
 Per frame (``frame_inputs``, once, stored in the rollout): the frozen encoder's features (N, Di),
 the goal mask squashed to ``mask_px`` x ``mask_px`` uint8 by the deployed policy's
-``squash_mask`` (max pooling: small far objects survive), the goal embedding (N, Dt) and the previous-action token.
+``squash_mask`` (max pooling: small far objects survive), the goal embedding (N, Dt) and the previous-action
+token (``PolicyConfig.step_token``: with the bump when the network takes it).
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
 GT mask, else it is the input mask (method.md, "Segmentation head").
 
@@ -55,7 +56,8 @@ class OVSegDTAgent:
             "image": self.encoder.features(torch.as_tensor(np.asarray(obs["rgb"])).to(self.device)).cpu(),
             "mask": resize_mask(obs["goal_mask"], cfg.mask_px),
             "text": torch.as_tensor(np.asarray(obs["goal_embedding"]), dtype=torch.float32),
-            "prev_action": torch.as_tensor(np.asarray(obs["prev_action"]), dtype=torch.long),
+            "prev_action": cfg.step_token(torch.as_tensor(np.asarray(obs["prev_action"]), dtype=torch.long),
+                                          torch.as_tensor(np.asarray(obs["bumped"]), dtype=torch.long)),
         }
         if "seg_target" in obs:
             inputs["seg_target"] = resize_mask(obs["seg_target"], cfg.mask_px)

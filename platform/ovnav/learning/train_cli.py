@@ -48,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--teacher", default="expert",
                         help="teacher labelling states for DAgger (expert, expert-tolerant, shortest-path)")
     parser.add_argument("--init", type=Path, default=None, help="start from this policy checkpoint directory")
+    parser.add_argument("--bump-input", action="store_true",
+                        help="the network also takes the bump (was the last action a blocked forward move?); with "
+                             "--init, the checkpoint's network gains that input and starts computing the same function")
     parser.add_argument("--encoder-weights", default=None, help="local weights of the image encoder (SigLIP)")
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads per rank")
@@ -79,6 +82,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "image_size_px": list(parse_image_size(args.image_size) or []) or None,
         "teacher": args.teacher,
         "init": str(args.init) if args.init else None,
+        "bump_input": bool(args.bump_input),
         "segmenter": args.segmenter,
         "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None,
         "segmenter_thresholds": str(args.segmenter_thresholds) if args.segmenter_thresholds else None,
@@ -105,19 +109,31 @@ def env_wrapper(settings: dict):
 
 def policy_config_of(settings: dict):
     """The network to train: the saved one on --resume, else the --init checkpoint's (a --config
-    given with it must agree), else the --config preset."""
+    given with it must agree), else the --config preset; with --bump-input, that network taking the bump."""
+    from dataclasses import replace
+
     from ovnav.policy.checkpoint import load_checkpoint
     from ovnav.policy.config import config_from_dict, preset
 
     if settings.get("policy_config"):
         return config_from_dict(settings["policy_config"], source="the run's config.json")
+    bump = bool(settings.get("bump_input"))
     if not settings.get("init"):
-        return preset(settings["policy"])
+        return replace(preset(settings["policy"]), bump_input=bump).validate()
     init_config = load_checkpoint(settings["init"]).config
     if settings.get("policy") and preset(settings["policy"]) != init_config:
         raise UserError(f"--config {settings['policy']} differs from the network of --init {settings['init']}; "
                         "drop --config to fine-tune the checkpoint's own network")
-    return init_config
+    return replace(init_config, bump_input=True) if bump else init_config
+
+
+def init_network(settings: dict):
+    """The --init checkpoint's network, given the bump input when the run asks for it (``with_bump_input``)."""
+    from ovnav.policy.checkpoint import load_checkpoint
+    from ovnav.policy.model import with_bump_input
+
+    model = load_checkpoint(settings["init"]).model
+    return with_bump_input(model) if settings.get("bump_input") and not model.cfg.bump_input else model
 
 
 def _episodes_file(settings: dict, run_dir: Path, seed: int, is_main: bool) -> Path:
@@ -157,9 +173,7 @@ def run(args: argparse.Namespace) -> int:
         torch.manual_seed(agent_seed)
         agent = OVSegDTAgent(policy_config_of(settings), encoder_weights=args.encoder_weights, device=ctx.device)
         if settings.get("init") and not args.resume:
-            from ovnav.policy.checkpoint import load_checkpoint
-
-            agent.network.load_state_dict(load_checkpoint(settings["init"]).model.state_dict())
+            agent.network.load_state_dict(init_network(settings).state_dict())
         if settings.get("segmenter") not in (None, "gt"):
             agent.freeze_mask_encoder()
         if ctx.is_main:

@@ -7,7 +7,8 @@
 Observation (dict): ``rgb`` (H, W, 3) uint8 of the camera profile; ``goal_mask`` (H, W) uint8 0/1, the
 union of every instance of the goal category from the segmentation pass; ``goal_embedding`` (D,)
 float32 (the text encoder's embedding of the goal text, computed once per distinct text);
-``prev_action`` int (0 at episode start, else action + 1); ``goal_text`` str.
+``prev_action`` int (0 at episode start, else action + 1); ``bumped`` int 1 when that action was a
+blocked forward move (what the Create 3's bumper reports), else 0; ``goal_text`` str.
 
 Info: ``episode_id``, ``scene``, ``goal_text``, ``step``, ``distance_to_goal_m`` (geodesic to the nearest
 viewpoint), ``success``, ``spl``, ``collisions`` (blocked forward moves so far), ``collided`` (this
@@ -128,6 +129,7 @@ class ObjectNavEnv(gym.Env):
             "goal_mask": gym.spaces.Box(0, 1, (h, w), np.uint8),
             "goal_embedding": gym.spaces.Box(-1.0, 1.0, (dim,), np.float32),
             "prev_action": gym.spaces.Discrete(7),
+            "bumped": gym.spaces.Discrete(2),
             "goal_text": gym.spaces.Text(GOAL_TEXT_MAX_CHARS, min_length=1, charset=GOAL_TEXT_CHARSET),
         })
         self.action_space = gym.spaces.Discrete(6 if config.look_actions else len(NAV_ACTIONS))
@@ -209,7 +211,7 @@ class ObjectNavEnv(gym.Env):
         self._done, self._success, self._last_collided = False, False, False
         x, y, _ = scene.world.pose()
         self.trajectory_xy_m = [(x, y)]
-        obs, area = self._observe(None)
+        obs, area = self._observe(None, False)
         self._distance_m = self._goal_field.at(x, y)
         self._tracker.reset(self._distance_m, area)
         if self.teacher is not None:
@@ -237,7 +239,7 @@ class ObjectNavEnv(gym.Env):
         stopped = action == Action.STOP
         self._success = metrics.is_success(stopped, (x, y), self._viewpoints)
         self._distance_m = self._goal_field.at(x, y)
-        obs, area = self._observe(action)
+        obs, area = self._observe(action, collided)
         terms = self._tracker.step(self._distance_m, area, collided, self._success)
         terminated = stopped
         truncated = not stopped and self._steps >= self.config.max_steps
@@ -311,7 +313,7 @@ class ObjectNavEnv(gym.Env):
         self._category_id = category_id(episode.goal_category)
         return scene
 
-    def _observe(self, action: Action | None) -> tuple[dict, float]:
+    def _observe(self, action: Action | None, collided: bool) -> tuple[dict, float]:
         frame = self._scene.renderer.render(self._scene.world.data)
         mask = (frame.category_id == self._category_id).astype(np.uint8)
         self._last_rgb = frame.rgb
@@ -321,6 +323,7 @@ class ObjectNavEnv(gym.Env):
             "goal_mask": mask,
             "goal_embedding": self.goal_embeddings[self.episode.goal_text].copy(),
             "prev_action": prev_action_token(action),
+            "bumped": int(collided),
             "goal_text": self.episode.goal_text,
         }
         return obs, mask_area_units(int(mask.sum()), *mask.shape, self.config.reward)

@@ -31,6 +31,9 @@ class PolicyConfig:
     prev_action_tokens: int = 7
     """Previous-action vocabulary: 0 = episode start, else action + 1 (always 7, also for 4 actions)."""
     prev_action_dim: int = 32
+    bump_input: bool = False
+    """The previous-action token also says whether that action was a blocked forward move (the Create 3's
+    bump): with it the embedding has a second copy of the vocabulary, rows ``prev_action_tokens`` and up."""
     mask_px: int = 224
     """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
     mask_stages: tuple[int, ...] = (32, 64, 128, 256)
@@ -71,6 +74,16 @@ class PolicyConfig:
     def token_dim(self) -> int:
         """Width of the concatenated token [image | text | previous action | mask] before the fusion Linear."""
         return self.image_dim + self.text_dim + self.prev_action_dim + self.mask_dim
+
+    @property
+    def prev_embedding_rows(self) -> int:
+        """Rows of the previous-action embedding: the vocabulary, twice with ``bump_input``."""
+        return self.prev_action_tokens * (2 if self.bump_input else 1)
+
+    def step_token(self, prev_action, bumped):
+        """The previous-action embedding index of a step (ints or long tensors of one shape): ``prev_action``,
+        plus ``prev_action_tokens`` where ``bumped`` (0/1) with ``bump_input``."""
+        return prev_action + self.prev_action_tokens * bumped if self.bump_input else prev_action
 
     @property
     def seg_px(self) -> int:

@@ -5,7 +5,8 @@ the per-environment cache, and returns logits, values and the updated cache, so 
 PyTorch (onnxruntime on the robot computer) carries the cache between calls exactly like
 ``PolicyRunner``. The number of environments N is a dynamic axis.
 
-Inputs:  image_features (N, Di) f32, text (N, Dt) f32, prev_action (N,) i64, goal_mask (N, 224, 224)
+Inputs:  image_features (N, Di) f32, text (N, Dt) f32, prev_action (N,) i64 (the previous-action token of
+         ``PolicyConfig.step_token``, bump included when the policy takes it), goal_mask (N, 224, 224)
          f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool.
 Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).
 

@@ -4,6 +4,7 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
 
     [ image feature (Di) | text-goal embedding (Dt) | previous-action embedding (32) | goal-mask feature (128) ]
       frozen encoder,      precomputed per text,     7 entries (0 = start),          ResNet9-GN on the mask
+                                                     (14 with ``bump_input``)
     -> Linear -> 512
 
 then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
@@ -16,11 +17,12 @@ The image encoder is not a submodule: it is frozen, so its features are computed
 Shapes: B batch (or environments), T steps per chunk, A actions, C = d_model.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import torch
 from torch import nn
 
+from ovnav.errors import UserError
 from ovnav.policy.config import PolicyConfig, preset
 from ovnav.policy.mask_encoder import GoalMaskEncoder
 from ovnav.policy.seg_head import SegmentationHead
@@ -63,7 +65,7 @@ class OVSegDT(nn.Module):
         super().__init__()
         self.cfg = cfg.validate()
         self.goal_mask_encoder = GoalMaskEncoder(cfg.mask_stages, cfg.mask_dim)
-        self.prev_action_embedding = nn.Embedding(cfg.prev_action_tokens, cfg.prev_action_dim)
+        self.prev_action_embedding = nn.Embedding(cfg.prev_embedding_rows, cfg.prev_action_dim)
         self.fusion = nn.Linear(cfg.token_dim, cfg.d_model)
         self.transformer = CausalTransformer(cfg.d_model, cfg.n_layers, cfg.n_heads, cfg.mlp_hidden,
                                              cfg.rope_base, cfg.norm_eps)
@@ -80,7 +82,7 @@ class OVSegDT(nn.Module):
         """Fuse one step's inputs; every argument has the same leading dims L (e.g. (B, T) or (N,)).
 
         image_features (*L, Di) float; text (*L, Dt) float; prev_action (*L,) long tokens in
-        [0, 7); goal_mask (*L, 224, 224) float or uint8 -> (*L, C).
+        [0, cfg.prev_embedding_rows) (``PolicyConfig.step_token``); goal_mask (*L, 224, 224) float or uint8 -> (*L, C).
         """
         lead = prev_action.shape
         mask_feature = self.goal_mask_encoder(goal_mask.reshape(-1, *goal_mask.shape[-2:]))  # (prod L, 128)
@@ -215,6 +217,20 @@ class OVSegDT(nn.Module):
         x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
         hidden, k_cache, v_cache, valid = self.transformer.step(x, positions.long(), k_cache, v_cache, valid)
         return self.actor(hidden), self.critic(hidden)[:, 0], k_cache, v_cache, valid
+
+
+def with_bump_input(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` that also takes the bump (``PolicyConfig.bump_input``) and computes the same function:
+    the bumped rows of the previous-action embedding start as copies of the plain ones, so fine-tuning starts
+    from the trained policy and learns what a bump changes."""
+    if model.cfg.bump_input:
+        raise UserError("this policy already takes the bump input; fine-tune it without --bump-input")
+    out = OVSegDT(replace(model.cfg, bump_input=True))
+    state = dict(model.state_dict())
+    rows = state["prev_action_embedding.weight"]
+    state["prev_action_embedding.weight"] = torch.cat([rows, rows], dim=0)
+    out.load_state_dict(state)
+    return out.to(rows.device)
 
 
 def build_policy(cfg: PolicyConfig | str) -> OVSegDT:

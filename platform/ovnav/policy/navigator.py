@@ -1,7 +1,8 @@
 """A trained checkpoint as a single-environment navigation policy: observation dict -> action.
 
 Observation (the env's contract): ``rgb`` (H, W, 3) uint8, ``goal_mask`` (H, W) uint8 0/1,
-``goal_embedding`` (Dt,) float32 from the policy's text encoder, ``prev_action`` int token.
+``goal_embedding`` (Dt,) float32 from the policy's text encoder, ``prev_action`` int token, and for a
+policy that takes the bump (``PolicyConfig.bump_input``) ``bumped`` 0/1.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
@@ -56,7 +57,10 @@ class NavigationPolicy:
                             f"set the env's text encoder to '{self.config.text_encoder}'")
         features = self.encoder.features(np.asarray(obs["rgb"])[None])
         mask = squash_mask(obs["goal_mask"], self.config.mask_px)
-        prev = torch.tensor([int(obs["prev_action"])])
+        if self.config.bump_input and "bumped" not in obs:
+            raise UserError("this policy takes the bump input, but the observation has no 'bumped' key; give "
+                            "obs['bumped'] = 1 when the previous action was a blocked forward move, else 0")
+        prev = torch.tensor([self.config.step_token(int(obs["prev_action"]), int(obs.get("bumped", 0)))])
         logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask)
         probs = torch.softmax(logits[0], dim=-1)
         if self.sample:

@@ -1,0 +1,97 @@
+"""The bump input (``PolicyConfig.bump_input``): the previous-action token says whether that action was a
+blocked forward move. ``with_bump_input`` gives a trained network the input without changing what it
+computes, and a policy that takes it refuses observations without ``bumped``."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from ovnav.cli import main
+from ovnav.errors import UserError
+from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.generate import GenerateConfig, generate
+from ovnav.policy.checkpoint import load_checkpoint, load_navigation_policy, save_checkpoint
+from ovnav.policy.config import config_from_dict, preset
+from ovnav.policy.model import build_policy, with_bump_input
+
+
+def test_step_token_values():
+    plain = preset("tiny")
+    bump = dataclasses.replace(plain, bump_input=True)
+    assert (plain.prev_embedding_rows, bump.prev_embedding_rows) == (7, 14)
+    assert plain.step_token(2, 1) == 2  # a network without the input ignores the bump
+    assert [bump.step_token(p, b) for p, b in ((0, 0), (2, 0), (2, 1), (6, 1))] == [0, 2, 9, 13]
+    tokens = bump.step_token(torch.tensor([1, 2, 3]), torch.tensor([0, 1, 1]))
+    assert tokens.tolist() == [1, 9, 10]
+    assert config_from_dict(bump.to_dict()) == bump
+
+
+def _chunk(cfg, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    b, t = 2, 6
+    return dict(image_features=torch.randn(b, t, cfg.image_dim, generator=g),
+                text=torch.randn(b, cfg.text_dim, generator=g),
+                prev_action=torch.randint(0, 5, (b, t), generator=g),
+                goal_mask=(torch.rand(b, t, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),
+                positions=torch.arange(t).expand(b, -1))
+
+
+def test_with_bump_input_starts_as_the_same_function():
+    torch.manual_seed(0)
+    model = build_policy("tiny").eval()
+    bumped = with_bump_input(model).eval()
+    assert bumped.cfg.bump_input and bumped.prev_action_embedding.weight.shape[0] == 14
+    x = _chunk(model.cfg)
+    with torch.no_grad():
+        reference = model(**x, with_seg=False).logits
+        for flags in (torch.zeros_like(x["prev_action"]), torch.ones_like(x["prev_action"])):
+            out = bumped(**{**x, "prev_action": bumped.cfg.step_token(x["prev_action"], flags)}, with_seg=False)
+            torch.testing.assert_close(out.logits, reference, rtol=0, atol=0)
+        bumped.prev_action_embedding.weight[9] += 1.0  # training can now tell "bumped after FORWARD" apart
+        flags = torch.ones_like(x["prev_action"])
+        changed = bumped(**{**x, "prev_action": torch.full_like(flags, 9)}, with_seg=False).logits
+        assert not torch.equal(changed, model(**{**x, "prev_action": torch.full_like(flags, 2)}, with_seg=False).logits)
+    with pytest.raises(UserError, match="already takes the bump"):
+        with_bump_input(bumped)
+
+
+def test_train_init_with_bump_input(tmp_path):
+    torch.manual_seed(0)
+    path = save_checkpoint(tmp_path / "ckpt", build_policy("tiny"), steps=0)
+    settings = {"policy": None, "init": str(path), "bump_input": True}
+    assert policy_config_of(settings) == dataclasses.replace(preset("tiny"), bump_input=True)
+    network = init_network(settings)
+    weights = network.prev_action_embedding.weight
+    torch.testing.assert_close(weights[7:], weights[:7], rtol=0, atol=0)
+    assert policy_config_of({"policy": "tiny", "bump_input": True}).bump_input
+    assert not policy_config_of({"policy": None, "init": str(path)}).bump_input
+
+    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
+    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
+    assert main(["train", "--algo", "dagger", "--init", str(path), "--bump-input", "--episodes", str(episodes),
+                 "--steps", "8", "--envs", "1", "--rollout-steps", "4", "--in-process", "--image-size", "64x112",
+                 "--no-progress", "--out", str(tmp_path / "run")]) == 0
+    trained = load_checkpoint(tmp_path / "run" / "policy")
+    assert trained.config.bump_input and trained.model.prev_action_embedding.weight.shape[0] == 14
+
+
+def test_navigation_policy_reads_the_bump(tmp_path):
+    torch.manual_seed(0)
+    model = with_bump_input(build_policy("tiny"))
+    with torch.no_grad():
+        model.prev_action_embedding.weight[7:] += 3.0
+    policy = load_navigation_policy(save_checkpoint(tmp_path / "ckpt", model, steps=0), seed=0)
+    rng = np.random.default_rng(0)
+    obs = {"rgb": rng.integers(0, 256, (640, 360, 3), dtype=np.uint8), "goal_mask": np.zeros((640, 360), np.uint8),
+           "goal_embedding": np.full(384, 384 ** -0.5, dtype=np.float32), "prev_action": 2, "goal_text": "sofa"}
+    probs = []
+    for bumped in (0, 1):
+        policy.reset()
+        probs.append(policy.decide({**obs, "bumped": bumped})[1])
+    assert not np.allclose(probs[0], probs[1])
+    policy.reset()
+    with pytest.raises(UserError, match="'bumped'"):
+        policy.decide(obs)
