@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
                     obs = robot.get_observation()
                     obs.update(rgb=rgb, goal_mask=np.zeros(rgb.shape[:2], np.uint8),
                                goal_embedding=np.zeros(embed_dim, np.float32), prev_action=prev_action_token(None),
-                               goal_text="white box")
+                               bumped=0, goal_text="white box")
                     t1 = time.monotonic()
                     policy.act(obs)
                     t2 = time.monotonic()
