@@ -1,6 +1,7 @@
 """The bump input (``PolicyConfig.bump_input``): the previous-action token says whether that action was a
 blocked forward move. ``with_bump_input`` gives a trained network the input without changing what it
-computes, and a policy that takes it refuses observations without ``bumped``."""
+computes, ``prev_action_lr_scale`` lets its new rows move faster than the trained weights, and a policy
+that takes it refuses observations without ``bumped``."""
 
 import dataclasses
 
@@ -11,6 +12,8 @@ import torch
 from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.learning.trainer import param_groups
+from ovnav.learning.update import set_learning_rate
 from ovnav.nav import episodes as episode_io
 from ovnav.nav.generate import GenerateConfig, generate
 from ovnav.policy.checkpoint import load_checkpoint, load_navigation_policy, save_checkpoint
@@ -95,3 +98,22 @@ def test_navigation_policy_reads_the_bump(tmp_path):
     policy.reset()
     with pytest.raises(UserError, match="'bumped'"):
         policy.decide(obs)
+
+
+def test_prev_action_lr_scale_moves_the_embedding_that_much_faster():
+    torch.manual_seed(0)
+    network = with_bump_input(build_policy("tiny"))
+    assert len(param_groups(network, 1.0)) == 1  # the default keeps one group (older runs resume)
+    groups = param_groups(network, 25.0)
+    assert [len(g["params"]) for g in groups] == [len(list(network.parameters())) - 1, 1]
+    assert groups[1]["params"][0] is network.prev_action_embedding.weight
+    optimizer = torch.optim.Adam(groups, lr=1.0)
+    set_learning_rate(optimizer, 1e-3)
+    assert [g["lr"] for g in optimizer.param_groups] == [1e-3, pytest.approx(2.5e-2)]
+    before = {name: p.detach().clone() for name, p in network.named_parameters()}
+    for p in network.parameters():
+        p.grad = torch.ones_like(p)
+    optimizer.step()  # Adam's first step moves every weight by its lr
+    moved = {name: (p.detach() - before[name]).abs().max().item() for name, p in network.named_parameters()}
+    assert moved["prev_action_embedding.weight"] == pytest.approx(2.5e-2, rel=1e-3)
+    assert moved["fusion.weight"] == pytest.approx(1e-3, rel=1e-3)

@@ -60,6 +60,18 @@ class VectorEnv(Protocol):
     def close(self) -> None: ...
 
 
+def param_groups(network: torch.nn.Module, prev_action_lr_scale: float) -> list[dict]:
+    """The optimiser's groups: every trainable weight in one group, or with a ``prev_action_lr_scale`` other
+    than 1 the previous-action embedding's weights (``prev_action_embedding.*``) in a second group with that
+    ``lr_scale``; ``update.set_learning_rate`` sets each group's lr to the update's lr times its scale."""
+    trainable = [(name, p) for name, p in network.named_parameters() if p.requires_grad]
+    if prev_action_lr_scale == 1.0:
+        return [{"params": [p for _, p in trainable], "lr_scale": 1.0}]
+    scaled = [name.startswith("prev_action_embedding.") for name, _ in trainable]
+    return [{"params": [p for (_, p), s in zip(trainable, scaled) if not s], "lr_scale": 1.0},
+            {"params": [p for (_, p), s in zip(trainable, scaled) if s], "lr_scale": float(prev_action_lr_scale)}]
+
+
 class Trainer:
     """Trains ``agent`` (a ``TrainablePolicy``) on ``venv`` with ``config``; see module docstring."""
 
@@ -73,7 +85,8 @@ class Trainer:
         n, t = venv.num_envs, config.rollout_steps
         self.storage = RolloutStorage(t, n)
         self.params = [p for p in agent.network.parameters() if p.requires_grad]
-        self.optimizer = torch.optim.Adam(self.params, lr=config.lr, eps=config.adam_eps)
+        self.optimizer = torch.optim.Adam(param_groups(agent.network, config.prev_action_lr_scale), lr=config.lr,
+                                          eps=config.adam_eps)
         module = ChunkForward(agent)
         if ctx.enabled:
             ids = [ctx.device.index] if ctx.device.type == "cuda" else None

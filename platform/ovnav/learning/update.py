@@ -42,6 +42,12 @@ def _identity(x: torch.Tensor) -> torch.Tensor:
     return x
 
 
+def set_learning_rate(optimizer: torch.optim.Optimizer, lr: float) -> None:
+    """Each param group's lr = ``lr`` times the group's ``lr_scale`` (1 when absent; ``trainer.param_groups``)."""
+    for group in optimizer.param_groups:
+        group["lr"] = lr * group.get("lr_scale", 1.0)
+
+
 def update_policy(
     forward: torch.nn.Module,
     parameters: list[torch.nn.Parameter],
@@ -60,8 +66,7 @@ def update_policy(
     ``forward`` is ``ChunkForward`` (or its DDP wrapper); ``all_reduce_mean`` averages a tensor over
     ranks (the EALM entropy, so that every rank computes the same lambda).
     """
-    for group in optimizer.param_groups:
-        group["lr"] = context.lr
+    set_learning_rate(optimizer, context.lr)
     totals: dict[str, float] = {}
     count = 0
     for _ in range(config.ppo_epochs):
