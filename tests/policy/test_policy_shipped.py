@@ -1,6 +1,8 @@
 """The shipped policy (``policies/ovsegdt``): it loads without unpickling, is the cpu-small network
-its card describes, and is what ``platform run`` and ``platform eval`` use when no --policy is given."""
+with the bump input that its card describes, and is what ``platform run`` and ``platform eval`` use
+when no --policy is given."""
 
+import dataclasses
 import json
 
 from ovnav.cli import main
@@ -13,7 +15,7 @@ SHIPPED = POLICIES_DIR / DEFAULT_POLICY
 
 def test_shipped_policy_loads_and_has_a_filled_card():
     checkpoint = load_checkpoint(SHIPPED)
-    assert checkpoint.config == preset("cpu-small")
+    assert checkpoint.config == dataclasses.replace(preset("cpu-small"), bump_input=True)
     assert checkpoint.metadata["steps"] > 0 and checkpoint.metadata["algorithm"].startswith("ealm")
     card = (SHIPPED / "MODEL_CARD.md").read_text(encoding="utf-8")
     assert "val_unseen" in card and "<" not in card.replace("<=", "").replace("<-", "")  # every field filled
