@@ -52,7 +52,7 @@ class TrainConfig:
     lr: float = 2.5e-4
     """Adam learning rate (tables A, B)"""
     prev_action_lr_scale: float = 1.0
-    """learning-rate multiplier of the previous-action embedding (e.g. 25 when --bump-input adds rows to a
+    """learning-rate multiplier of the previous-action embedding (e.g. 30 when --bump-input adds rows to a
     trained network: Adam moves a weight about lr per step, and the new rows start as copies that must
     travel as far apart as the trained rows are)"""
     adam_eps: float = 1e-5
