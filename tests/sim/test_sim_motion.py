@@ -91,6 +91,7 @@ def test_blocked_forward_is_a_collision_and_stops_at_the_wall(tmp_path):
     world = wall_world(tmp_path, face_x_m=0.6)
     results = [world.execute(Action.MOVE_FORWARD) for _ in range(3)]
     assert [r.collided for r in results] == [False, True, True]
+    assert [r.bumped for r in results] == [False, True, True]  # the policy's bump input
     assert results[1].moved_m < 0.2
     assert results[2].moved_m == pytest.approx(0.0, abs=0.002)
     front_x = world.pose()[0] + robot.BODY_RADIUS_M
@@ -132,7 +133,7 @@ def test_after_a_collision_the_robot_turns_and_backs_off(tmp_path):
         pass
     before = world.pose()
     result = world.execute(Action.TURN_LEFT)
-    assert not result.collided
+    assert not result.collided and not result.bumped
     assert _moved(before, world.pose())[1] == pytest.approx(TURN_STEP_DEG, abs=1.0)
     for _ in range(5):
         world.execute(Action.TURN_LEFT)

@@ -123,7 +123,7 @@ def run_navigation(robot: Robot, policy, goals: list[str], masker: Masker, execu
                     record.stopped = True
                     break
                 action_result, sent = executor(decision.action)
-                bumped = bool(action_result.collided and decision.action == Action.MOVE_FORWARD)
+                bumped = action_result.bumped  # in replay: the recorded move's, whatever this policy chose
                 record.collisions += int(bumped)
                 record.path_m += abs(action_result.moved_m)
                 odom = robot.get_odometry()

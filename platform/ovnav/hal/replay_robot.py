@@ -156,5 +156,6 @@ class ReplayRobot(Robot):
         moved = dx * np.cos(before["odom.yaw_rad"]) + dy * np.sin(before["odom.yaw_rad"])
         turned = np.degrees(np.angle(np.exp(1j * (after["odom.yaw_rad"] - before["odom.yaw_rad"]))))
         sent = [cmd["last"]] if "last" in cmd else []
-        return ActionResult(bool(cmd.get("collided", False)), float(moved), float(turned),
-                            self.now_s() - before["timestamp_s"]), sent
+        collided = bool(cmd.get("collided", False))
+        return ActionResult(collided, float(moved), float(turned), self.now_s() - before["timestamp_s"],
+                            bumped=collided and cmd.get("action") == Action.MOVE_FORWARD.name), sent

@@ -229,7 +229,7 @@ class ObjectNavEnv(gym.Env):
         collided = False
         if action != Action.STOP:
             result = world.execute(action)
-            collided = bool(result.collided) and action == Action.MOVE_FORWARD
+            collided = result.bumped
         x, y, _ = world.pose()
         self._steps += 1
         self._collisions += int(collided)

@@ -30,6 +30,8 @@ class ActionResult:
     """Heading change by odometry, counter-clockwise positive."""
     duration_s: float
     """Robot time the action took."""
+    bumped: bool = False
+    """A MOVE_FORWARD that was blocked: what the policy's bump input reports at the next step."""
 
 
 @dataclass(frozen=True)
@@ -123,7 +125,7 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
     if action == Action.MOVE_FORWARD:
         if base.bumper_pressed():
             base.halt()
-            return ActionResult(True, 0.0, 0.0, base.now_s() - start_s)
+            return ActionResult(True, 0.0, 0.0, base.now_s() - start_s, bumped=True)
         goal = config.forward_m
         tolerance, stall_progress = config.distance_tolerance_m, config.stall_progress_m
     elif action in (Action.TURN_LEFT, Action.TURN_RIGHT):
@@ -172,4 +174,5 @@ def execute(base: MotionBase, action: Action, config: MotionConfig = MotionConfi
         moved_m=(x - x0) * cos0 + (y - y0) * sin0,
         turned_deg=math.degrees(wrap_angle(yaw - yaw0)),
         duration_s=base.now_s() - start_s,
+        bumped=blocked and forward,
     )
