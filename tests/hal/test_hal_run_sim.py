@@ -116,3 +116,24 @@ def test_bad_inputs_are_user_errors(tmp_path, capsys):
     assert "--log" in capsys.readouterr().err
     assert main(["run", "--backend", "sim", "--policy", str(tmp_path), "--goal", "bed", "--quiet"]) == 2
     assert "model.safetensors" in capsys.readouterr().err
+
+
+def test_replay_reports_the_recorded_bumps_whatever_the_policy_chooses(tmp_path):
+    from ovnav.hal.loop import EndOfRun
+    from ovnav.hal.replay_robot import ReplayRobot
+    from ovnav.sim.actions import Action
+
+    log = tmp_path / "random.mcap"
+    assert main(["run", "--backend", "sim", "--scene", "studio", "--policy", "random", "--goal", "bed",
+                 "--max-steps", "40", "--record", str(log), "--topdown", str(tmp_path / "t.png"), "--quiet"]) == 0
+    recorded = sum(m.message["collided"] and m.message["action"] == "MOVE_FORWARD"
+                   for m in read_recording(log).topic(T.CMD_VEL))
+    assert recorded > 0  # this seeded random run drives into the bed
+    robot, bumps = ReplayRobot(log), 0
+    try:
+        while True:
+            robot.get_observation()
+            bumps += robot.execute_recorded(Action.TURN_LEFT)[0].bumped  # a turn, yet the robot had bumped
+    except EndOfRun:
+        pass
+    assert bumps == recorded
