@@ -186,3 +186,28 @@ def test_saved_state_continues_the_episode_exactly(two_rooms_episodes, embedding
     finally:
         original.close()
         restored.close()
+
+
+def test_info_tracks_first_sight_of_the_goal_and_the_closest_approach(two_rooms_episodes, embeddings):
+    """``goal_first_seen_step`` is the first step whose goal mask covers ``SIGHTED_FRACTION`` of the
+    frame (None before), ``closest_distance_m`` the least ``distance_to_goal_m`` so far."""
+    from ovnav.nav.teachers import SIGHTED_FRACTION
+
+    env = _env(two_rooms_episodes[0], embeddings, teacher="shortest-path")
+    try:
+        obs, info = env.reset(seed=1)
+        fractions, distances = [], []
+        while True:
+            fractions.append(float(obs["goal_mask"].mean()))
+            distances.append(info["distance_to_goal_m"])
+            seen = [i for i, f in enumerate(fractions) if f >= SIGHTED_FRACTION]
+            assert info["goal_first_seen_step"] == (seen[0] if seen else None)
+            assert info["closest_distance_m"] == pytest.approx(min(distances))
+            if len(distances) > 1 and distances[-1] > min(distances[:-1]):
+                assert info["closest_distance_m"] < info["distance_to_goal_m"]
+            obs, _, terminated, truncated, info = env.step(info["teacher_action"])
+            if terminated or truncated:
+                break
+        assert info["success"] and info["goal_first_seen_step"] is not None
+    finally:
+        env.close()

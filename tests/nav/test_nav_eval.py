@@ -14,7 +14,12 @@ def test_eval_shortest_path_json_and_pictures(two_rooms_episodes, tmp_path, caps
     assert doc["summary"]["sr"]["mean"] == 1.0 and doc["summary"]["spl"]["mean"] > 0.8
     assert len(doc["episodes"]) == 2 and set(doc["summary"]["per_category"]) <= {"vase", "fan"}
     assert len(doc["pictures"]) == 1 and (tmp_path / "sp_topdown").is_dir()
-    assert "SR" in capsys.readouterr().out
+    assert doc["summary"]["outcomes"]["success"] == 2
+    for episode in doc["episodes"]:
+        assert 0 <= episode["goal_first_seen_step"] <= episode["steps"]
+        assert episode["closest_distance_m"] <= episode["final_distance_m"]
+    printed = capsys.readouterr().out
+    assert "SR" in printed and "outcomes: success 2, stopped_outside_radius 0" in printed
 
 
 def test_eval_random_over_seeds_and_a_checkpoint(two_rooms_episodes, tmp_path):

@@ -83,3 +83,16 @@ def test_summary_mean_std_over_seeds():
     assert s["collisions"]["mean"] == pytest.approx(1.0)
     assert s["per_category"]["vase"]["sr"] == pytest.approx(2 / 3)
     assert s["per_category"]["fan"]["episodes"] == 1
+
+
+def test_outcomes_split_failures_into_stopping_approach_and_search():
+    def result(success, stopped, first_seen):
+        return metrics.EpisodeResult("e", "s", "vase", "vase", success, 0.5 * success, 0, 10, 1.0, 1.0, 0.0, 0,
+                                     stopped, closest_distance_m=0.1, goal_first_seen_step=first_seen)
+    results = [result(True, True, 3), result(False, True, None), result(False, True, 4),
+               result(False, False, 0), result(False, False, None), result(False, False, None)]
+    assert [metrics.outcome(r) for r in results] == [
+        "success", "stopped_outside_radius", "stopped_outside_radius", "timed_out_after_seeing_goal",
+        "timed_out_goal_never_seen", "timed_out_goal_never_seen"]
+    assert metrics.summarise(results)["outcomes"] == {
+        "success": 1, "stopped_outside_radius": 2, "timed_out_after_seeing_goal": 1, "timed_out_goal_never_seen": 2}

@@ -12,8 +12,11 @@ blocked forward move (what the Create 3's bumper reports), else 0; ``goal_text``
 
 Info: ``episode_id``, ``scene``, ``goal_text``, ``step``, ``distance_to_goal_m`` (geodesic to the nearest
 viewpoint), ``success``, ``spl``, ``collisions`` (blocked forward moves so far), ``collided`` (this
-step), ``path_m``, ``reward_terms`` and, when a teacher is configured, ``teacher_action`` (what it
-would do in the state just observed, for DAgger labels).
+step), ``path_m``, ``closest_distance_m`` (the least ``distance_to_goal_m`` so far),
+``goal_first_seen_step`` (the first step whose ground-truth goal mask covered ``SIGHTED_FRACTION`` of
+the frame, 0 for the start; None while the goal has not been in view), ``reward_terms`` and, when a
+teacher is configured, ``teacher_action`` (what it would do in the state just observed, for DAgger
+labels).
 
 One step: the action runs closed-loop in the physics (``World.execute``), then one render with the
 RGB and segmentation passes only (no depth), then the O(1) distance lookup and the reward. STOP
@@ -36,7 +39,7 @@ from ovnav.nav.episodes import Episode, load_with_info
 from ovnav.nav.generate import compile_scene, planning_graph, scene_grid, scene_sha256
 from ovnav.nav.geodesic import DistanceField, cells_of_points
 from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
-from ovnav.nav.teachers import PrivilegedState, Teacher, build_teacher
+from ovnav.nav.teachers import SIGHTED_FRACTION, PrivilegedState, Teacher, build_teacher
 from ovnav.scenes.labels import label_model
 from ovnav.scenes.library import resolve_scene
 from ovnav.scenes.vocabulary import VOCABULARY, category_id
@@ -144,6 +147,7 @@ class ObjectNavEnv(gym.Env):
         self.trajectory_xy_m: list[tuple[float, float]] = []
         self._last_rgb: np.ndarray | None = None
         self._goal_view_fraction = 0.0
+        self._goal_first_seen_step: int | None = None
 
     # -- scenes and goals -------------------------------------------------------------------------
     def _load_scene(self, name: str) -> _Scene:
@@ -209,6 +213,7 @@ class ObjectNavEnv(gym.Env):
         scene.world.reset(episode.start_xy_m[0], episode.start_xy_m[1], episode.start_yaw_rad)
         self._steps, self._collisions, self._path_m = 0, 0, 0.0
         self._done, self._success, self._last_collided = False, False, False
+        self._goal_first_seen_step = None
         x, y, _ = scene.world.pose()
         self.trajectory_xy_m = [(x, y)]
         obs, area = self._observe(None, False)
@@ -262,7 +267,8 @@ class ObjectNavEnv(gym.Env):
             "world": self._scene.world.get_state(),
             "counters": {"steps": self._steps, "collisions": self._collisions, "path_m": self._path_m,
                          "done": self._done, "success": self._success, "last_collided": self._last_collided,
-                         "distance_m": float(self._distance_m), "next_index": self._next_index},
+                         "distance_m": float(self._distance_m), "next_index": self._next_index,
+                         "goal_first_seen_step": self._goal_first_seen_step},
             "trajectory_xy_m": np.asarray(self.trajectory_xy_m, np.float64),
             "reward": {"best_distance_m": self._tracker.best_distance_m, "best_area": self._tracker.best_area},
             "teacher": None if self.teacher is None else self.teacher.get_state(),
@@ -281,6 +287,7 @@ class ObjectNavEnv(gym.Env):
         self._done, self._success = bool(c["done"]), bool(c["success"])
         self._last_collided, self._distance_m = bool(c["last_collided"]), float(c["distance_m"])
         self._next_index = int(c["next_index"])
+        self._goal_first_seen_step = c.get("goal_first_seen_step")
         self.trajectory_xy_m = [(float(x), float(y)) for x, y in np.asarray(state["trajectory_xy_m"])]
         self._tracker.best_distance_m = float(state["reward"]["best_distance_m"])
         self._tracker.best_area = float(state["reward"]["best_area"])
@@ -318,6 +325,8 @@ class ObjectNavEnv(gym.Env):
         mask = (frame.category_id == self._category_id).astype(np.uint8)
         self._last_rgb = frame.rgb
         self._goal_view_fraction = float(mask.mean())
+        if self._goal_first_seen_step is None and self._goal_view_fraction >= SIGHTED_FRACTION:
+            self._goal_first_seen_step = self._steps
         obs = {
             "rgb": frame.rgb,
             "goal_mask": mask,
@@ -343,6 +352,8 @@ class ObjectNavEnv(gym.Env):
             "collided": collided,
             "path_m": self._path_m,
             "geodesic_distance_m": ep.geodesic_distance_m,
+            "closest_distance_m": float(self._tracker.best_distance_m),
+            "goal_first_seen_step": self._goal_first_seen_step,
         }
         if terms is not None:
             info["reward_terms"] = {k: getattr(terms, k) for k in

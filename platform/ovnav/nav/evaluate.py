@@ -95,7 +95,8 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
         goal_text=episode.goal_text, success=bool(info["success"]), spl=float(info["spl"]),
         collisions=int(info["collisions"]), steps=int(info["step"]), path_m=float(info["path_m"]),
         geodesic_distance_m=episode.geodesic_distance_m, final_distance_m=float(info["distance_to_goal_m"]),
-        seed=seed, stopped=bool(terminated), action_audit=None if audit is None else audit.tolist(),
+        seed=seed, stopped=bool(terminated), closest_distance_m=float(info["closest_distance_m"]),
+        goal_first_seen_step=info["goal_first_seen_step"], action_audit=None if audit is None else audit.tolist(),
     )
 
 

@@ -52,6 +52,10 @@ class EpisodeResult:
     final_distance_m: float
     seed: int
     stopped: bool
+    closest_distance_m: float | None = None
+    """The least geodesic distance to a goal viewpoint over the episode (None in older records)."""
+    goal_first_seen_step: int | None = None
+    """The first step the goal was in view (ground-truth mask, ``env.py``); None if it never was."""
     action_audit: list[list[int]] | None = None
     """(A, A) counts, row = a teacher's label, column = the action taken (``ovnav.nav.action_audit``);
     None unless the evaluation audited the policy."""
@@ -79,9 +83,24 @@ def _rates(results: list[EpisodeResult]) -> dict[str, float]:
     }
 
 
+OUTCOMES = ("success", "stopped_outside_radius", "timed_out_after_seeing_goal", "timed_out_goal_never_seen")
+"""How an episode ended; the three failures say whether to work on stopping, approach or search."""
+
+
+def outcome(result: EpisodeResult) -> str:
+    """One of ``OUTCOMES``: success; a STOP outside the radius; the step limit, with the goal seen
+    (``goal_first_seen_step``) or never in view."""
+    if result.success:
+        return "success"
+    if result.stopped:
+        return "stopped_outside_radius"
+    return "timed_out_goal_never_seen" if result.goal_first_seen_step is None else "timed_out_after_seeing_goal"
+
+
 def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
     """SR, SPL and collisions per episode as mean and std over seeds (std of the per-seed means,
-    ddof 1), the same pooled per category, and the number of episodes."""
+    ddof 1), the same pooled per category, the number of episodes, and ``outcomes``: the count of
+    each ``OUTCOMES`` entry over all episodes."""
     by_seed: dict[int, list[EpisodeResult]] = defaultdict(list)
     by_category: dict[str, list[EpisodeResult]] = defaultdict(list)
     for r in results:
@@ -94,4 +113,5 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
         **{k: _mean_std([s[k] for s in per_seed.values()]) for k in ("sr", "spl", "collisions")},
         "per_seed": per_seed,
         "per_category": {c: _rates(rs) for c, rs in sorted(by_category.items())},
+        "outcomes": {name: sum(outcome(r) == name for r in results) for name in OUTCOMES},
     }
