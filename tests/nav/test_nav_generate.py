@@ -63,7 +63,7 @@ def test_cli_generate_and_disjoint_scenes(two_rooms, tmp_path, capsys):
     assert not (tmp_path / "val.json").exists()
 
 
-def test_shipped_training_episodes_never_use_an_evaluation_scene():
+def test_shipped_training_episodes_never_use_an_evaluation_or_dev_scene():
     from ovnav.paths import SCENES_DIR
 
     folder = SCENES_DIR / "episodes"
@@ -74,3 +74,6 @@ def test_shipped_training_episodes_never_use_an_evaluation_scene():
     for name, scenes in train.items():
         assert not scenes & held_out, name
     assert len(train["train.json.gz"]) == 4 and len(train["train_28.json.gz"]) == 28
+    dev = episode_io.load(folder / "dev_unseen.json.gz")
+    assert {e.scene for e in dev} == {f"dev/apartment_{seed}" for seed in range(30, 34)}
+    assert {e.split for e in dev} == {"val_unseen"} and len(dev) == 40

@@ -12,6 +12,7 @@ from ovnav.scenes.library import resolve_scene, shipped_names, shipped_scenes
 
 SCENES = shipped_scenes()
 TRAIN_ONLY = sorted((SCENES_DIR / "train").glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
+DEV_ONLY = sorted((SCENES_DIR / "dev").glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
 
 
 def test_shipped_scenes_exist():
@@ -60,6 +61,17 @@ def test_training_only_apartments_are_generator_output_and_go_by_their_name_unde
     assert not any(name.startswith("train") for name in shipped_names())
     with pytest.raises(UserError, match="neither a file nor a shipped scene"):
         resolve_scene("../scenes/apartment_0")
+
+
+def test_dev_apartments_are_generator_output_and_go_by_their_name_under_scenes():
+    """'platform scenes generate --seed N --out scenes/dev' for N in 30..33 (model selection only)."""
+    assert [p.stem for p in DEV_ONLY] == [f"apartment_{seed}" for seed in range(30, 34)]
+    scene = generate(30)
+    assert DEV_ONLY[0].read_bytes() == scene.xml
+    for relative, data in scene.files.items():
+        assert (DEV_ONLY[0].parent / relative).read_bytes() == data
+    assert resolve_scene("dev/apartment_30") == DEV_ONLY[0]
+    assert not any(name.startswith("dev") for name in shipped_names())
 
 
 def test_resolve_scene_by_name_and_path():
