@@ -2,7 +2,6 @@
 
 Each subcommand lives in its own module, which provides::
 
-    HELP: str                                            # one line for ``platform --help``
     def add_arguments(parser: argparse.ArgumentParser) -> None
     def run(args: argparse.Namespace) -> int             # the exit status
 
@@ -20,6 +19,7 @@ COMMANDS: dict[str, str] = {
     "render": "ovnav.sim.render_cli",
     "episodes": "ovnav.nav.episodes_cli",
     "eval": "ovnav.nav.eval_cli",
+    "compare": "ovnav.nav.compare_cli",
     "policy": "ovnav.policy.cli",
     "train": "ovnav.learning.train_cli",
     "plot": "ovnav.learning.plot_cli",

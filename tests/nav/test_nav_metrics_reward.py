@@ -91,7 +91,7 @@ def test_outcomes_split_failures_into_stopping_approach_and_search():
                                      stopped, closest_distance_m=0.1, goal_first_seen_step=first_seen)
     results = [result(True, True, 3), result(False, True, None), result(False, True, 4),
                result(False, False, 0), result(False, False, None), result(False, False, None)]
-    assert [metrics.outcome(r) for r in results] == [
+    assert [metrics.outcome(r.success, r.stopped, r.goal_first_seen_step) for r in results] == [
         "success", "stopped_outside_radius", "stopped_outside_radius", "timed_out_after_seeing_goal",
         "timed_out_goal_never_seen", "timed_out_goal_never_seen"]
     assert metrics.summarise(results)["outcomes"] == {

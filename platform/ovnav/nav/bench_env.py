@@ -3,11 +3,11 @@
     platform bench env [--scene apartment_4] [--steps 200] [--workers 2] [--json]
 
 ``raw``: ``World.execute`` of a random move then one ``CameraRenderer.render`` (RGB + segmentation, as
-the env renders) on the env's own world and renderer, nothing else: the limit the env cannot beat. ``env_1``: ``ObjectNavEnv.step`` with
-the same random moves (goal mask, distance lookup, reward, info; resets included). ``env_N``: the
-vectorised env with N spawned workers, counted as env steps summed over workers. Raw and env_1 run
-interleaved for ``--rounds`` rounds (best of each), so both see the same machine load; absolute
-numbers depend on the machine and its load.
+the env renders) on the env's own world and renderer, nothing else: the limit the env cannot beat.
+``env_1``: ``ObjectNavEnv.step`` with the same random moves (goal mask, distance lookup, reward, info;
+resets included). ``env_N``: the vectorised env with N spawned workers, counted as env steps summed
+over workers. Raw and env_1 run interleaved for ``--rounds`` rounds (best of each), so both see the
+same machine load; absolute numbers depend on the machine and its load.
 """
 
 import argparse

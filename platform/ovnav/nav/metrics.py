@@ -87,14 +87,14 @@ OUTCOMES = ("success", "stopped_outside_radius", "timed_out_after_seeing_goal", 
 """How an episode ended; the three failures say whether to work on stopping, approach or search."""
 
 
-def outcome(result: EpisodeResult) -> str:
-    """One of ``OUTCOMES``: success; a STOP outside the radius; the step limit, with the goal seen
-    (``goal_first_seen_step``) or never in view."""
-    if result.success:
+def outcome(success: bool, stopped: bool, goal_first_seen_step: int | None) -> str:
+    """One of ``OUTCOMES`` (the fields of ``EpisodeResult``): success; a STOP outside the radius; the
+    step limit, with the goal seen at ``goal_first_seen_step`` or never in view (None)."""
+    if success:
         return "success"
-    if result.stopped:
+    if stopped:
         return "stopped_outside_radius"
-    return "timed_out_goal_never_seen" if result.goal_first_seen_step is None else "timed_out_after_seeing_goal"
+    return "timed_out_goal_never_seen" if goal_first_seen_step is None else "timed_out_after_seeing_goal"
 
 
 def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
@@ -113,5 +113,6 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
         **{k: _mean_std([s[k] for s in per_seed.values()]) for k in ("sr", "spl", "collisions")},
         "per_seed": per_seed,
         "per_category": {c: _rates(rs) for c, rs in sorted(by_category.items())},
-        "outcomes": {name: sum(outcome(r) == name for r in results) for name in OUTCOMES},
+        "outcomes": {name: sum(outcome(r.success, r.stopped, r.goal_first_seen_step) == name for r in results)
+                     for name in OUTCOMES},
     }
