@@ -10,7 +10,10 @@
 The run directory holds ``config.json`` (the resolved config), ``metrics.csv`` and TensorBoard
 events (``tb/``), ``checkpoint.pt`` (every --checkpoint-every updates and at exit, atomic) and, at
 the end, ``policy/`` (safetensors weights + config, loadable by ``platform eval --policy``).
-SIGINT/SIGTERM save and exit; a SIGKILL loses at most --checkpoint-every updates.
+SIGINT/SIGTERM save and exit; a SIGKILL loses at most --checkpoint-every updates. A signal sent to
+torchrun reaches the ranks, but torchrun SIGKILLs them 30 s later, and saving a large DAgger replay
+(286 MB per rank at 18,000 replayed steps) can take longer on a slow machine: the cut save
+leaves the previous checkpoint in place, and the updates after it are lost.
 """
 
 import argparse
