@@ -1,10 +1,14 @@
-"""Output helpers shared by every subcommand: human text or ``--json``."""
+"""Input and output helpers shared by every subcommand: human text or ``--json``, and JSON files read
+with errors that name the file."""
 
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ovnav.errors import UserError
 
 
 def _default(obj: Any) -> Any:
@@ -15,6 +19,18 @@ def _default(obj: Any) -> Any:
     if hasattr(obj, "__fspath__"):
         return str(obj)
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def read_json_file(path: str | Path, missing: str) -> Any:
+    """The parsed JSON of ``path``; a ``UserError`` naming it when it is absent (``missing`` says how
+    to make it) or not valid JSON."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise UserError(f"{path}: {missing}") from None
+    except json.JSONDecodeError as err:
+        raise UserError(f"{path}: not valid JSON ({err})") from None
 
 
 def to_json(obj: Any) -> str:

@@ -65,3 +65,6 @@ def test_compare_refuses_records_of_different_episodes(tmp_path, capsys):
     assert "not evaluated on the same episodes" in err and "ep-1 seed 0" in err
     assert main(["compare", str(a), str(tmp_path / "missing.json")]) == 2
     assert "missing.json: no such file" in capsys.readouterr().err
+    (tmp_path / "broken.json").write_text("{")
+    assert main(["compare", str(a), str(tmp_path / "broken.json")]) == 2
+    assert "broken.json: not valid JSON" in capsys.readouterr().err

@@ -10,13 +10,12 @@ episode: paired t-tests, two-sided. Outcomes: how each policy's episodes ended
 """
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ovnav.console import to_json
+from ovnav.console import read_json_file, to_json
 from ovnav.errors import UserError
 from ovnav.nav.metrics import OUTCOMES, outcome
 from ovnav.nav.paired_tests import ALTERNATIVES, mcnemar_exact, paired_t
@@ -34,13 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def load_record(path: str | Path) -> dict[tuple[str, int], dict[str, Any]]:
     """(episode_id, seed) -> that episode's record, from a ``platform eval --json`` file."""
-    path = Path(path)
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise UserError(f"{path}: no such file; write it with 'platform eval ... --json {path}'") from None
-    except json.JSONDecodeError as err:
-        raise UserError(f"{path}: not JSON ({err}); pass a file written by 'platform eval --json'") from None
+    doc = read_json_file(path, f"no such file; write it with 'platform eval ... --json {path}'")
     episodes = doc.get("episodes") if isinstance(doc, dict) else None
     if not isinstance(episodes, list) or not episodes:
         raise UserError(f"{path}: no 'episodes' list; pass a file written by 'platform eval --json'")

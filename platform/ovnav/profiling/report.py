@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ovnav.atomic_io import write_bytes_atomic
+from ovnav.console import read_json_file
 from ovnav.errors import UserError
 
 SCHEMA_VERSION = 1
@@ -61,13 +62,7 @@ def validate(report: dict) -> None:
 
 def load(path: str | Path) -> dict:
     """Read and validate a ``report.json``."""
-    path = Path(path)
-    try:
-        report = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise UserError(f"{path}: no such profile report; create one with 'platform profile --out DIR'") from None
-    except json.JSONDecodeError as err:
-        raise UserError(f"{path}: not valid JSON ({err})") from None
+    report = read_json_file(path, "no such profile report; create one with 'platform profile --out DIR'")
     validate(report)
     return report
 
