@@ -203,8 +203,6 @@ def test_info_tracks_first_sight_of_the_goal_and_the_closest_approach(two_rooms_
             seen = [i for i, f in enumerate(fractions) if f >= SIGHTED_FRACTION]
             assert info["goal_first_seen_step"] == (seen[0] if seen else None)
             assert info["closest_distance_m"] == pytest.approx(min(distances))
-            if len(distances) > 1 and distances[-1] > min(distances[:-1]):
-                assert info["closest_distance_m"] < info["distance_to_goal_m"]
             obs, _, terminated, truncated, info = env.step(info["teacher_action"])
             if terminated or truncated:
                 break

@@ -17,7 +17,7 @@ import numpy as np
 
 from ovnav.console import read_json_file, to_json
 from ovnav.errors import UserError
-from ovnav.nav.metrics import OUTCOMES, outcome
+from ovnav.nav.metrics import OUTCOMES, outcome_counts
 from ovnav.nav.paired_tests import ALTERNATIVES, mcnemar_exact, paired_t
 
 
@@ -70,13 +70,10 @@ def compare(a: dict[tuple[str, int], dict], b: dict[tuple[str, int], dict], name
         result[metric] = {"a": float(va.mean()), "b": float(vb.mean()), "paired_t_p": paired_t(va, vb),
                           "alternative": "two-sided"}
     if all("goal_first_seen_step" in r for r in (*a.values(), *b.values())):
-        result["outcomes"] = {side: _outcome_counts(records.values()) for side, records in (("a", a), ("b", b))}
+        result["outcomes"] = {side: outcome_counts([(bool(r["success"]), bool(r.get("stopped")),
+                                                     r["goal_first_seen_step"]) for r in records.values()])
+                              for side, records in (("a", a), ("b", b))}
     return result
-
-
-def _outcome_counts(records) -> dict[str, int]:
-    ends = [outcome(bool(r["success"]), bool(r.get("stopped")), r["goal_first_seen_step"]) for r in records]
-    return {name: ends.count(name) for name in OUTCOMES}
 
 
 def table(result: dict) -> str:

@@ -97,6 +97,12 @@ def outcome(success: bool, stopped: bool, goal_first_seen_step: int | None) -> s
     return "timed_out_goal_never_seen" if goal_first_seen_step is None else "timed_out_after_seeing_goal"
 
 
+def outcome_counts(ends: list[tuple[bool, bool, int | None]]) -> dict[str, int]:
+    """How many of ``ends`` ((success, stopped, goal_first_seen_step) per episode) fall in each ``OUTCOMES``."""
+    names = [outcome(*end) for end in ends]
+    return {name: names.count(name) for name in OUTCOMES}
+
+
 def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
     """SR, SPL and collisions per episode as mean and std over seeds (std of the per-seed means,
     ddof 1), the same pooled per category, the number of episodes, and ``outcomes``: the count of
@@ -113,6 +119,5 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
         **{k: _mean_std([s[k] for s in per_seed.values()]) for k in ("sr", "spl", "collisions")},
         "per_seed": per_seed,
         "per_category": {c: _rates(rs) for c, rs in sorted(by_category.items())},
-        "outcomes": {name: sum(outcome(r.success, r.stopped, r.goal_first_seen_step) == name for r in results)
-                     for name in OUTCOMES},
+        "outcomes": outcome_counts([(r.success, r.stopped, r.goal_first_seen_step) for r in results]),
     }
