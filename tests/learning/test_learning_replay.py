@@ -79,6 +79,24 @@ def test_replay_minibatches_lower_the_imitation_loss_faster(tmp_path):
     assert all(x > 0 for x in m["replay/dagger_loss"])
 
 
+def test_stop_weight_makes_the_rare_stop_label_likelier(tmp_path):
+    """The corridor teacher says STOP on one step of each episode; weighting it 5x must raise
+    pi(STOP | at the goal) after the same updates, and ``label_weight`` is exactly 5 there, 1 elsewhere."""
+    from ovnav.learning.update import label_weight
+
+    weights = label_weight(TrainConfig(dagger_stop_weight=5.0), torch.tensor([0, 1, 2, 3, 0]))
+    assert weights.tolist() == [5.0, 1.0, 1.0, 1.0, 5.0]
+
+    def p_stop_at_goal(agent: MLPAgent) -> float:
+        logits, _, _ = agent.forward_chunks({"state": torch.eye(5)}, None, None)
+        return float(torch.softmax(logits[0].detach(), -1)[0])
+
+    kw = dict(dagger_replay_steps=10_000, dagger_replay_minibatches=4)
+    plain = _train(tmp_path / "plain", **kw)
+    weighted = _train(tmp_path / "weighted", dagger_stop_weight=5.0, **kw)
+    assert p_stop_at_goal(weighted.agent) > p_stop_at_goal(plain.agent) + 0.05  # 0.42 against 0.31
+
+
 def test_ppo_term_skips_the_steps_the_teacher_drove(tmp_path):
     """beta 1 for the first update: every executed action is the teacher's, so PPO has nothing to learn."""
     _train(tmp_path, algo="ppo", total_steps=4 * 16 * 2, teacher_drive_prob=1.0, teacher_drive_steps=4 * 16 * 2)

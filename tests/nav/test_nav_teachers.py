@@ -1,6 +1,7 @@
-"""Teachers: the frontier explorer's field of view and occlusion, the expert (plain, tolerant and
-sighted) reaching a goal in the other room of the two-room scene, the forward tolerance of a greedy
-step, and the sighted explorer heading for the goal only once it has been in view."""
+"""Teachers: the frontier explorer's field of view and occlusion, the expert (plain, tolerant,
+sighted and view-stop) reaching a goal in the other room of the two-room scene, the forward
+tolerance of a greedy step, the sighted explorer heading for the goal only once it has been in view,
+and the view-stop explorer's STOP."""
 
 import math
 
@@ -29,7 +30,7 @@ def test_visible_cells_respect_fov_range_and_walls():
     assert far.max() <= 1.5 + 0.05
 
 
-@pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted"])
+@pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted", "expert-view-stop"])
 def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
@@ -111,6 +112,28 @@ def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(start_state):
     assert plain.act(near) != Action.STOP  # it STOPs only within 0.1 m
     turned = replace(near, pose=(near.pose[0], near.pose[1], wrap_rad(facing + math.pi / 2)))
     assert tolerant.act(turned) == Action.TURN_RIGHT  # faces the object first
+
+
+def test_view_stop_expert_stops_near_a_viewpoint_once_the_goal_shows_however_it_is_turned(start_state):
+    from dataclasses import replace
+
+    from ovnav.nav.teachers import SIGHTED_FRACTION, build_teacher
+
+    viewpoint, instance = start_state.viewpoints_xy_m[0], start_state.instance_xy_m[0]
+    away = (viewpoint - instance) / np.linalg.norm(viewpoint - instance)
+    xy = viewpoint + 0.17 * away
+    facing = math.atan2(*(instance - xy)[::-1])
+    turned = replace(start_state, pose=(float(xy[0]), float(xy[1]), wrap_rad(facing + math.radians(45))))
+    sighted, view_stop = build_teacher("expert-sighted"), build_teacher("expert-view-stop")
+    for teacher in (sighted, view_stop):
+        teacher.reset(turned)
+    in_view = replace(turned, goal_view_fraction=SIGHTED_FRACTION)
+    assert sighted.act(in_view) == Action.TURN_RIGHT  # 45 deg off: it faces the object first
+    assert view_stop.act(in_view) == Action.STOP
+    out_of_view = replace(turned, goal_view_fraction=SIGHTED_FRACTION / 2)
+    assert view_stop.act(out_of_view) == Action.TURN_RIGHT  # it turns while the goal does not show
+    far = replace(in_view, pose=(float(xy[0] + 3 * away[0]), float(xy[1] + 3 * away[1]), in_view.pose[2]))
+    assert view_stop.act(far) != Action.STOP  # the goal in view 3 m away is no reason to STOP
 
 
 def test_sighted_expert_heads_for_the_goal_only_once_it_was_in_view(start_state):

@@ -108,6 +108,10 @@ class TrainConfig:
     (the paper: each rollout is imitated once). Per rank; saved beside each checkpoint for --resume."""
     dagger_replay_minibatches: int = 0
     """imitation minibatches from the replay per update, each the size of an on-policy minibatch"""
+    dagger_stop_weight: float = 1.0
+    """weight of the imitation loss at steps the teacher labels STOP (on-policy and replay); 1 = the
+    paper. STOP is the rarest label (3 in 1000 of the sighted explorer's), so an unweighted student
+    near the goal may never rank it first."""
 
     context_length: int = 100
     """longest training chunk in steps (Table A: context 100)"""
@@ -137,6 +141,7 @@ class TrainConfig:
             (self.num_envs >= 1, "num_envs", "must be >= 1"),
             (0.0 <= self.teacher_drive_prob <= 1.0, "teacher_drive_prob", "must be in [0, 1]"),
             (self.teacher_drive_steps >= 0, "teacher_drive_steps", "must be >= 0"),
+            (self.dagger_stop_weight > 0.0, "dagger_stop_weight", "must be > 0"),
             (self.rollout_steps >= 1, "rollout_steps", "must be >= 1"),
             (self.dagger_replay_steps >= 0, "dagger_replay_steps", "must be >= 0"),
             (self.dagger_replay_minibatches >= 0, "dagger_replay_minibatches", "must be >= 0"),

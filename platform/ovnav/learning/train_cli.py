@@ -24,6 +24,7 @@ from ovnav.console import emit
 from ovnav.errors import UserError
 from ovnav.learning.config import (ALGOS, CONFIG_JSON, HelpFormatter, TrainConfig, add_config_arguments,
                                    config_overrides, load_config, save_config)
+from ovnav.nav.teachers import TEACHERS
 from ovnav.perception.predicted_masks import add_segmenter_arguments
 from ovnav.sim.camera import parse_image_size
 
@@ -48,8 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="render at W x H pixels instead of the profile's (same FOV), e.g. 180x320")
     parser.add_argument("--in-process", action="store_true",
                         help="step the envs in this process instead of one worker process each (contended CPUs)")
-    parser.add_argument("--teacher", default="expert",
-                        help="teacher labelling states for DAgger (expert, expert-tolerant, shortest-path)")
+    parser.add_argument("--teacher", default="expert", choices=tuple(TEACHERS),
+                        help="teacher labelling states for DAgger (ovnav.nav.teachers)")
     parser.add_argument("--init", type=Path, default=None, help="start from this policy checkpoint directory")
     parser.add_argument("--bump-input", action="store_true",
                         help="the network also takes the bump (was the last action a blocked forward move?); with "

@@ -2,6 +2,8 @@
 
 Per minibatch: total = value_loss_coef * L_value + action_loss - entropy_coef * H + seg_loss_coef * L_seg,
 action_loss = mean(w_ppo * L_PPO + w_dagger * L_DAgger). Advantages are not normalised by default.
+L_DAgger of a step the teacher labels STOP is multiplied by ``dagger_stop_weight`` (``label_weight``);
+the logged ``loss/dagger`` and ``replay/dagger_loss`` stay the unweighted mean -log pi(a_teacher).
 """
 
 from collections.abc import Callable
@@ -14,6 +16,7 @@ from ovnav.learning.config import TrainConfig
 from ovnav.learning.mixing import LossMixer
 from ovnav.learning.replay import DaggerReplay
 from ovnav.learning.rollout import RolloutStorage
+from ovnav.sim.actions import Action
 
 
 class ChunkForward(torch.nn.Module):
@@ -40,6 +43,11 @@ class UpdateContext:
 
 def _identity(x: torch.Tensor) -> torch.Tensor:
     return x
+
+
+def label_weight(config: TrainConfig, teacher_actions: torch.Tensor) -> torch.Tensor:
+    """(B,) imitation weight of each label: ``dagger_stop_weight`` for STOP, else 1."""
+    return 1.0 + (config.dagger_stop_weight - 1.0) * (teacher_actions == int(Action.STOP)).float()
 
 
 def set_learning_rate(optimizer: torch.optim.Optimizer, lr: float) -> None:
@@ -95,7 +103,7 @@ def update_policy(
                 action_loss = 0.0 * logits.sum()
                 entropy_term = torch.zeros(())
             else:
-                action_loss = (mix.ppo * ppo_i + mix.dagger * dagger_i).mean()
+                action_loss = (mix.ppo * ppo_i + mix.dagger * dagger_i * label_weight(config, teacher)).mean()
                 entropy_term = sample_entropy.mean()
             total = (
                 config.value_loss_coef * value_l + action_loss - config.entropy_coef * entropy_term
@@ -147,8 +155,11 @@ def replay_update(
         v = batch.valid
         teacher = batch.teacher_actions[v]
         labelled = teacher >= 0
-        dagger = (losses.dagger_loss(logits[v], teacher.clamp(min=0)) * labelled).sum() / labelled.sum().clamp(min=1)
-        total = dagger + config.seg_loss_coef * seg_loss + 0.0 * values[v].sum()  # DDP expects every gradient
+        dagger_i = losses.dagger_loss(logits[v], teacher.clamp(min=0)) * labelled
+        n_labelled = labelled.sum().clamp(min=1)
+        dagger = dagger_i.sum() / n_labelled
+        weighted = (dagger_i * label_weight(config, teacher)).sum() / n_labelled
+        total = weighted + config.seg_loss_coef * seg_loss + 0.0 * values[v].sum()  # DDP expects every gradient
         optimizer.zero_grad(set_to_none=True)
         total.backward()
         torch.nn.utils.clip_grad_norm_(parameters, config.max_grad_norm)

@@ -49,6 +49,9 @@ class FrontierConfig:
     """Drive on when the best heading is at most this far from the current one (``greedy_step``)."""
     arrived_m: float = ARRIVED_M
     """Face the object and STOP within this straight distance of a goal viewpoint."""
+    stop_view_fraction: float | None = None
+    """Near a viewpoint, STOP without turning further once the goal covers this share of the frame
+    (``teachers.face_or_stop``); None: only once facing the object."""
 
 
 def visible_cells(free: np.ndarray, resolution_m: float, cell: tuple[int, int], yaw_rad: float,
@@ -146,8 +149,9 @@ class FrontierExplorer:
             self.reset(state)
         self.memory.update(state)
         self._observe(state)
-        if nearest_viewpoint_m(state) <= self.config.arrived_m:
-            return face_or_stop(state)
+        c = self.config
+        if nearest_viewpoint_m(state) <= c.arrived_m:
+            return face_or_stop(state, c.stop_view_fraction)
         if self.mode == "explore" and self._may_head_for_goal(state):
             self.mode = "goal"
         if self.mode == "explore":
@@ -155,7 +159,7 @@ class FrontierExplorer:
             if action is not None:
                 return action
             self.mode = "goal"  # nothing left to explore: the goal's path
-        return move_to_goal(state, self.memory, self.config.forward_tolerance_deg, self.config.arrived_m)
+        return move_to_goal(state, self.memory, c.forward_tolerance_deg, c.arrived_m, c.stop_view_fraction)
 
     def _may_head_for_goal(self, state: PrivilegedState) -> bool:
         """Leave exploration for the goal's path: within ``beeline_m`` (geodesic) of a viewpoint."""
@@ -232,3 +236,23 @@ class SightedFrontierExplorer(TolerantFrontierExplorer):
     def _may_head_for_goal(self, state: PrivilegedState) -> bool:
         self.sighted = self.sighted or state.goal_view_fraction >= SIGHTED_FRACTION
         return self.sighted
+
+
+class ViewStopFrontierExplorer(SightedFrontierExplorer):
+    """The sighted explorer whose STOP needs the goal in the frame, not the robot facing it: within
+    ``TOLERANT_ARRIVED_M`` of a viewpoint it STOPs once the goal covers ``SIGHTED_FRACTION`` of the
+    frame, and turns towards the object only while it does not show.
+
+    The sighted one turns until the nearest instance is within 15 deg of straight ahead. A student that
+    arrives with the goal in view but off-centre is told to turn, once or twice, and then to STOP, so
+    STOP is about 0.3 % of its labels (49 of 18,000 replayed steps in stage 8) and greedy students
+    reach the success radius and never STOP. Success needs no facing; this label asks for what the
+    student can see, the goal in its mask, where it stands.
+    """
+
+    name = "expert-view-stop"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=TOLERANT_ARRIVED_M,
+            stop_view_fraction=SIGHTED_FRACTION)):
+        super().__init__(seed, config)

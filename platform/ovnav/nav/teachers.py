@@ -4,6 +4,7 @@
 ``ovnav.nav.frontier``), ``expert-tolerant`` (the same, driving on along headings up to 30 deg off the
 best one and STOPping anywhere 0.2 m from a viewpoint, for DAgger labels a student can follow),
 ``expert-sighted`` (the tolerant one, heading for the goal only once it has been in view),
+``expert-view-stop`` (the sighted one, STOPping near a viewpoint whenever the goal shows in the frame),
 ``shortest-path`` (follows the goal's geodesic field) and ``random``.
 Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Action`` each step;
 ``build_teacher(name, seed)`` makes one. The environment hands out the state with
@@ -178,29 +179,36 @@ def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float
 
 
 def move_to_goal(state: "PrivilegedState", memory: CollisionMemory | None,
-                 forward_tolerance_deg: float = 0.0, arrived_m: float = ARRIVED_M) -> Action:
+                 forward_tolerance_deg: float = 0.0, arrived_m: float = ARRIVED_M,
+                 stop_view_fraction: float | None = None) -> Action:
     """Down the planning field to the goal; within ``arrived_m`` of a viewpoint (or with no way on)
     face the object, STOP.
 
     Moves keep to the planning graph's roomy cells when they can, else to any navigable cell. With no
     improving move short of the goal it turns in place (a blocked robot looks for another way).
-    ``forward_tolerance_deg``: as in ``greedy_step``.
+    ``forward_tolerance_deg``: as in ``greedy_step``; ``stop_view_fraction``: as in ``face_or_stop``.
     """
     if nearest_viewpoint_m(state) <= arrived_m:
-        return face_or_stop(state)
+        return face_or_stop(state, stop_view_fraction)
     masks = (state.planning_graph.navigable, state.grid.navigable)
     action = greedy_step(state.planning_field, state.grid, state.pose, masks, memory, forward_tolerance_deg)
     if action is not None:
         return action
     if nearest_viewpoint_m(state) <= SURE_SUCCESS_M:
-        return face_or_stop(state)
+        return face_or_stop(state, stop_view_fraction)
     return Action.TURN_LEFT
 
 
-def face_or_stop(state: PrivilegedState) -> Action:
-    """At the goal: turn to face the nearest goal instance (within half a turn step), then STOP."""
+def face_or_stop(state: PrivilegedState, stop_view_fraction: float | None = None) -> Action:
+    """At the goal: turn to face the nearest goal instance (within half a turn step), then STOP.
+
+    With ``stop_view_fraction`` it STOPs at once when the goal covers at least that share of the
+    frame (``PrivilegedState.goal_view_fraction``), however it is turned.
+    """
     x, y, yaw = state.pose
     if len(state.instance_xy_m) == 0:
+        return Action.STOP
+    if stop_view_fraction is not None and state.goal_view_fraction >= stop_view_fraction:
         return Action.STOP
     d = state.instance_xy_m - np.array([x, y])
     nearest = d[int(np.argmin((d * d).sum(axis=1)))]
@@ -264,6 +272,7 @@ TEACHERS: dict[str, str] = {
     "expert": "ovnav.nav.frontier:FrontierExplorer",
     "expert-tolerant": "ovnav.nav.frontier:TolerantFrontierExplorer",
     "expert-sighted": "ovnav.nav.frontier:SightedFrontierExplorer",
+    "expert-view-stop": "ovnav.nav.frontier:ViewStopFrontierExplorer",
     "shortest-path": "ovnav.nav.teachers:ShortestPathTeacher",
     "random": "ovnav.nav.teachers:RandomTeacher",
 }
