@@ -247,7 +247,9 @@ class ViewStopFrontierExplorer(SightedFrontierExplorer):
     arrives with the goal in view but off-centre is told to turn, once or twice, and then to STOP, so
     STOP is about 0.3 % of its labels (49 of 18,000 replayed steps in stage 8) and greedy students
     reach the success radius and never STOP. Success needs no facing; this label asks for what the
-    student can see, the goal in its mask, where it stands.
+    student can see, the goal in its mask, where it stands. Tried with a 5x STOP weight (stage 9 of
+    the shipped policy's card), it did not make STOP labels more common, and the student STOPped
+    short of the radius more often.
     """
 
     name = "expert-view-stop"
