@@ -111,7 +111,8 @@ class TrainConfig:
     dagger_stop_weight: float = 1.0
     """weight of the imitation loss at steps the teacher labels STOP (on-policy and replay); 1 = the
     paper. STOP is the rarest label (3 in 1000 of the sighted explorer's), so an unweighted student
-    near the goal may never rank it first."""
+    near the goal may never rank it first. With 5 (and the expert-view-stop teacher) the shipped
+    policy's stage 9 STOPped short of the radius more often and lost half its val_unseen SR."""
 
     context_length: int = 100
     """longest training chunk in steps (Table A: context 100)"""
