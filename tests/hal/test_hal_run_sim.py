@@ -116,6 +116,8 @@ def test_bad_inputs_are_user_errors(tmp_path, capsys):
     assert "--log" in capsys.readouterr().err
     assert main(["run", "--backend", "sim", "--policy", str(tmp_path), "--goal", "bed", "--quiet"]) == 2
     assert "model.safetensors" in capsys.readouterr().err
+    assert main(["run", "--backend", "sim", "--goal", "bed", "--temperature", "-1", "--quiet"]) == 2
+    assert "--temperature -1" in capsys.readouterr().err
 
 
 def test_replay_reports_the_recorded_bumps_whatever_the_policy_chooses(tmp_path):

@@ -44,10 +44,17 @@ def test_eval_random_over_seeds_and_a_checkpoint(two_rooms_episodes, tmp_path):
         assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--n", "2", "--max-steps", "8",
                      "--sample", "--json", str(out), "--pictures", "0", "--quiet"]) == 0
         sampled.append(json.loads(out.read_text()))
-    assert sampled[0]["sample"] is True and sampled[0]["episodes"] == sampled[1]["episodes"]
+    assert sampled[0]["sample"] is True and sampled[0]["temperature"] == 1.0
+    assert sampled[0]["episodes"] == sampled[1]["episodes"]
+    out = tmp_path / "tempered.json"
+    assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--n", "1", "--max-steps", "3",
+                 "--temperature", "0.5", "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+    assert json.loads(out.read_text())["temperature"] == 0.5
+    assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--temperature", "-1", "--quiet"]) == 2
     from ovnav.nav.evaluate import load_policy
 
-    assert load_policy(str(checkpoint), 0, sample=True).sample and not load_policy(str(checkpoint), 0).sample
+    assert load_policy(str(checkpoint), 0, temperature=0.5).temperature == 0.5
+    assert load_policy(str(checkpoint), 0).temperature == 0.0
 
 
 def test_eval_in_two_workers_gives_the_single_process_records(two_rooms_episodes, tmp_path):

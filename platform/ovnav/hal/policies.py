@@ -114,13 +114,14 @@ class RandomPolicy:
 
 
 class CheckpointPolicy:
-    """A trained OVSegDT checkpoint through the policy package's ``NavigationPolicy`` (greedy unless ``sample``)."""
+    """A trained OVSegDT checkpoint through the policy package's ``NavigationPolicy`` (greedy at
+    ``temperature`` 0, else drawing from softmax(logits / temperature))."""
 
-    def __init__(self, path: str | Path, sample: bool = False, seed: int = 0):
+    def __init__(self, path: str | Path, temperature: float = 0.0, seed: int = 0):
         from ovnav.policy.navigator import NavigationPolicy
 
         self.name = Path(path).name
-        self.policy = NavigationPolicy(path, sample=sample, seed=seed)
+        self.policy = NavigationPolicy(path, temperature=temperature, seed=seed)
         self.config = self.policy.config
         self.text_encoder = self.config.text_encoder
 
@@ -132,9 +133,9 @@ class CheckpointPolicy:
         return Decision(Action(action), probs, value)
 
 
-def build_policy(name: str | None, robot, seed: int = 0, sample: bool = False) -> NavPolicy:
+def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0) -> NavPolicy:
     """``random`` (any backend), ``expert`` or ``shortest-path`` (sim teachers), or a policy directory
-    (acting greedily, or with ``sample`` drawing from its action distribution, seeded by ``seed``)."""
+    (acting greedily at ``temperature`` 0, else drawing from softmax(logits / temperature), seeded by ``seed``)."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -142,5 +143,5 @@ def build_policy(name: str | None, robot, seed: int = 0, sample: bool = False) -
         return RandomPolicy(seed)
     if name in TEACHERS:
         return ExpertPolicy(robot, name, seed)
-    return CheckpointPolicy(resolve_policy_path(name), sample=sample, seed=seed)
+    return CheckpointPolicy(resolve_policy_path(name), temperature=temperature, seed=seed)
 

@@ -22,6 +22,7 @@ from ovnav.errors import UserError
 from ovnav.hal.contract import BACKENDS, Robot, backend_class
 from ovnav.hal.loop import RunResult, run_navigation
 from ovnav.hal.safety import Terminated, stop_on_signals
+from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
 from ovnav.recording import topics as T
 
 DEFAULT_SCENE = "studio"
@@ -34,9 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy", default=None,
                         help="a policy directory or shipped policy name (default: the shipped one); "
                              "'expert' (sim only) runs the privileged teacher, 'random' a seeded baseline")
-    parser.add_argument("--sample", action="store_true",
-                        help="a trained policy draws each action from its distribution (seeded by --seed) "
-                             "instead of taking the most likely one")
+    add_temperature_arguments(parser, seeded_by="--seed")
     parser.add_argument("--goal", action="append", default=[], help="a goal in words; repeat for a sequence")
     parser.add_argument("--max-steps", type=int, default=500, help="steps per goal")
     parser.add_argument("--record", type=Path, default=None, help="write an MCAP recording here")
@@ -197,6 +196,7 @@ def summary_text(summary: dict[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     from ovnav.hal.policies import build_policy
 
+    temperature = temperature_from_args(args)
     robot = make_robot(args)
     goals = list(args.goal)
     agreement = None
@@ -204,11 +204,11 @@ def run(args: argparse.Namespace) -> int:
         from ovnav.hal.replay_cli import AgreementPolicy
 
         goals = goals or robot.goals()
-        policy = agreement = AgreementPolicy(build_policy(args.policy, robot, args.seed, args.sample))
+        policy = agreement = AgreementPolicy(build_policy(args.policy, robot, args.seed, temperature))
     else:
         if not goals:
             raise UserError("give at least one --goal, e.g. --goal \"white box\"")
-        policy = build_policy(args.policy, robot, args.seed, args.sample)
+        policy = build_policy(args.policy, robot, args.seed, temperature)
     try:
         result = navigate(args, robot, policy, goals)
     except Terminated:

@@ -22,6 +22,7 @@ from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
 from ovnav.paths import DEFAULT_POLICY
 from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
+from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
 from ovnav.sim.camera import parse_image_size
 
 
@@ -45,9 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pictures-dir", default=None, help="where the pictures go")
     parser.add_argument("--max-steps", type=int, default=500)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    parser.add_argument("--sample", action="store_true",
-                        help="a checkpoint draws each action from its distribution (seeded per --seeds) "
-                             "instead of taking the most likely one")
+    add_temperature_arguments(parser, seeded_by="the seed, 0..K-1 of --seeds")
     parser.add_argument("--workers", type=int, default=1,
                         help="episodes run in this many processes (same records for deterministic policies)")
     parser.add_argument("--audit-teacher", default=None, metavar="TEACHER",
@@ -90,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if args.n is not None:
         episodes = episodes[: args.n]
     seeds = list(range(max(1, args.seeds)))
+    temperature = temperature_from_args(args)
     config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps,
                        text_encoder=args.text_encoder, image_size_px=parse_image_size(args.image_size),
                        teacher=args.audit_teacher)
@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
                           wrap=functools.partial(wrap_from_args, args=args), workers=args.workers,
-                          sample=args.sample)
+                          temperature=temperature)
     summary = summarise(result.results)
     print(table(summary))
     if result.seg_metrics is not None:
@@ -112,8 +112,8 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.json_out)
         pictures_dir = Path(args.pictures_dir) if args.pictures_dir else out.with_name(out.stem + "_topdown")
         written = save_pictures(result, episodes, pictures_dir) if args.pictures else []
-        doc = {"policy": args.policy, "sample": args.sample, "episodes_file": args.episodes, "start": args.start,
-               "camera": args.camera,
+        doc = {"policy": args.policy, "sample": temperature > 0, "temperature": temperature,
+               "episodes_file": args.episodes, "start": args.start, "camera": args.camera,
                "image_size": args.image_size,
                "segmenter": args.segmenter or "gt", "segmenter_image_size": args.segmenter_image_size,
                "lighting_seed": args.lighting_seed,

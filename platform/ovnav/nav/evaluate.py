@@ -23,7 +23,7 @@ from ovnav.nav.teachers import TEACHERS, build_teacher
 from ovnav.paths import resolve_policy_path
 
 CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
-"""``load_navigation_policy(path, seed, sample) -> policy`` with ``reset()`` and ``act(obs, env) -> int``."""
+"""``load_navigation_policy(path, seed, temperature) -> policy`` with ``reset()`` and ``act(obs, env) -> int``."""
 
 
 class Policy(Protocol):
@@ -50,10 +50,10 @@ class TeacherPolicy:
         return int(self.teacher.act(state))
 
 
-def load_policy(spec: str, seed: int, sample: bool = False) -> Policy:
+def load_policy(spec: str, seed: int, temperature: float = 0.0) -> Policy:
     """A teacher name (``expert``, ``shortest-path``, ``random``), a checkpoint path or the name of a
-    shipped policy under ``policies/`` (``ovsegdt``); a checkpoint acts greedily, or with ``sample``
-    draws its actions (seeded by ``seed``)."""
+    shipped policy under ``policies/`` (``ovsegdt``); a checkpoint acts greedily at ``temperature`` 0,
+    else draws its actions from softmax(logits / temperature) (seeded by ``seed``)."""
     if spec in TEACHERS:
         return TeacherPolicy(spec, seed)
     try:
@@ -66,7 +66,7 @@ def load_policy(spec: str, seed: int, sample: bool = False) -> Policy:
     except ImportError as err:
         raise UserError(f"evaluating checkpoints needs {module_name} ({err}); it is not installed in this "
                         "checkout yet") from err
-    return getattr(module, func)(path, seed=seed, sample=sample)
+    return getattr(module, func)(path, seed=seed, temperature=temperature)
 
 
 @dataclass
@@ -102,7 +102,8 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
 
 def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds: list[int],
              pictures: int = 0, progress: Callable[[], None] | None = None,
-             wrap: Callable[[ObjectNavEnv], Any] | None = None, workers: int = 1, sample: bool = False) -> EvalRun:
+             wrap: Callable[[ObjectNavEnv], Any] | None = None, workers: int = 1,
+             temperature: float = 0.0) -> EvalRun:
     """Run every episode once per seed; keep the trajectories of the first ``pictures`` episodes.
 
     ``wrap`` turns the env into the one the policy sees (e.g. predicted goal masks,
@@ -110,21 +111,22 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     ``workers`` > 1 deals the episodes to that many spawned processes (``wrap`` must then pickle);
     every episode keeps its reset seed, so deterministic policies (greedy checkpoints, the expert,
     shortest path) give the same records, while a sampling policy's or a wrapper's random draws
-    come from other streams. ``sample``: checkpoints draw their actions instead of taking the argmax."""
+    come from other streams. ``temperature`` > 0: checkpoints draw their actions instead of taking the argmax."""
     ordered = sorted(episodes, key=lambda e: e.scene)
     pictured = {e.episode_id for e in episodes[:pictures]}
-    first = load_policy(policy_spec, seeds[0], sample)
+    first = load_policy(policy_spec, seeds[0], temperature)
     trained_with = getattr(getattr(first, "config", None), "text_encoder", None)
     if trained_with and trained_with != config.text_encoder:
         config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects
     if workers > 1:
-        return _evaluate_in_workers(config, ordered, policy_spec, sample, seeds, pictured, progress, wrap, workers)
+        return _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictured, progress, wrap,
+                                    workers)
     run = EvalRun()
     base = ObjectNavEnv(config, episodes=ordered)
     env = wrap(base) if wrap is not None else base
     try:
         for seed in seeds:
-            policy = first if seed == seeds[0] else load_policy(policy_spec, seed, sample)
+            policy = first if seed == seeds[0] else load_policy(policy_spec, seed, temperature)
             for index, episode in enumerate(ordered):
                 run.results.append(run_episode(env, policy, episode, seed, index))
                 if seed == seeds[0] and episode.episode_id in pictured:
@@ -145,14 +147,14 @@ _WORKER: dict[str, Any] = {}
 """A worker process's env, wrapped env and policies (one per seed), made by ``_start_worker``."""
 
 
-def _start_worker(config: EnvConfig, ordered: list[Episode], policy_spec: str, sample: bool, wrap,
+def _start_worker(config: EnvConfig, ordered: list[Episode], policy_spec: str, temperature: float, wrap,
                   threads: int) -> None:
     import torch
 
     torch.set_num_threads(threads)
     base = ObjectNavEnv(config, episodes=ordered)
-    _WORKER.update(base=base, env=wrap(base) if wrap is not None else base, policy_spec=policy_spec, sample=sample,
-                   policies={}, ordered=ordered)
+    _WORKER.update(base=base, env=wrap(base) if wrap is not None else base, policy_spec=policy_spec,
+                   temperature=temperature, policies={}, ordered=ordered)
 
 
 def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | None, Any]:
@@ -160,7 +162,7 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
     seed, index, keep_trajectory = task
     w = _WORKER
     if seed not in w["policies"]:
-        w["policies"][seed] = load_policy(w["policy_spec"], seed, w["sample"])
+        w["policies"][seed] = load_policy(w["policy_spec"], seed, w["temperature"])
     env, base, episode = w["env"], w["base"], w["ordered"][index]
     if hasattr(env, "seg_metrics"):
         env.seg_metrics = type(env.seg_metrics)()
@@ -172,7 +174,8 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
     return result, trajectory, getattr(env, "seg_metrics", None)
 
 
-def _evaluate_in_workers(config, ordered, policy_spec, sample, seeds, pictured, progress, wrap, workers) -> EvalRun:
+def _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictured, progress, wrap,
+                         workers) -> EvalRun:
     import multiprocessing as mp
     import os
 
@@ -181,7 +184,7 @@ def _evaluate_in_workers(config, ordered, policy_spec, sample, seeds, pictured, 
     threads = max(1, (os.cpu_count() or 1) // workers)
     run = EvalRun()
     with mp.get_context("spawn").Pool(workers, _start_worker,
-                                       (config, ordered, policy_spec, sample, wrap, threads)) as pool:
+                                       (config, ordered, policy_spec, temperature, wrap, threads)) as pool:
         for (seed, index, _), (result, trajectory, seg) in zip(tasks, pool.imap(_worker_episode, tasks)):
             run.results.append(result)
             if trajectory is not None:

@@ -137,10 +137,10 @@ def load_checkpoint(path: str | Path, device: torch.device | str = "cpu") -> Che
     return Checkpoint(model.eval(), config, metadata, path)
 
 
-def load_navigation_policy(path: str | Path, seed: int = 0, sample: bool = False,
+def load_navigation_policy(path: str | Path, seed: int = 0, temperature: float = 0.0,
                            image_weights: str | Path | None = None):
     """The evaluator's hook (``ovnav.nav.evaluate.CHECKPOINT_HOOK``): a ``NavigationPolicy`` with
-    ``reset()`` and ``act(obs, env) -> int``; greedy unless ``sample`` (then seeded by ``seed``)."""
+    ``reset()`` and ``act(obs, env) -> int``; greedy at ``temperature`` 0, else sampled (seeded by ``seed``)."""
     from ovnav.policy.navigator import NavigationPolicy
 
-    return NavigationPolicy(path, image_weights=image_weights, sample=sample, seed=seed)
+    return NavigationPolicy(path, image_weights=image_weights, temperature=temperature, seed=seed)

@@ -29,10 +29,17 @@ def squash_mask(mask: np.ndarray | torch.Tensor, size_px: int) -> torch.Tensor:
     return (m > 0).to(torch.uint8)
 
 
-class NavigationPolicy:
-    """Greedy (or seeded sampling) actions of a checkpoint for one environment."""
+def choose_action(logits: torch.Tensor, temperature: float, generator: torch.Generator) -> int:
+    """(A,) logits -> an action index: the argmax at temperature 0, else a draw from softmax(logits / T)."""
+    if temperature == 0:
+        return int(torch.argmax(logits))
+    return int(torch.multinomial(torch.softmax(logits / temperature, dim=-1), 1, generator=generator))
 
-    def __init__(self, path: str | Path, image_weights: str | Path | None = None, sample: bool = False,
+
+class NavigationPolicy:
+    """Greedy (``temperature`` 0) or seeded sampled actions of a checkpoint for one environment."""
+
+    def __init__(self, path: str | Path, image_weights: str | Path | None = None, temperature: float = 0.0,
                  seed: int = 0, device: str = "cpu") -> None:
         from ovnav.policy.checkpoint import load_checkpoint
         from ovnav.policy.image_encoder import build_image_encoder
@@ -41,7 +48,9 @@ class NavigationPolicy:
         self.config, self.metadata = checkpoint.config, checkpoint.metadata
         self.encoder = build_image_encoder(self.config.image_encoder, image_weights, self.config.image_px)
         self.runner = PolicyRunner(checkpoint.model, n_envs=1, device=device)
-        self.sample = sample
+        if temperature < 0:
+            raise UserError(f"temperature {temperature}: give 0 (greedy) or a positive temperature")
+        self.temperature = temperature
         self._generator = torch.Generator().manual_seed(seed)
 
     def reset(self) -> None:
@@ -49,7 +58,7 @@ class NavigationPolicy:
         self.runner.reset()
 
     def decide(self, obs: dict[str, Any]) -> tuple[int, np.ndarray, float]:
-        """One step: (action index, action probabilities (A,), value estimate)."""
+        """One step: (action index, the policy's action probabilities (A,) at temperature 1, value estimate)."""
         text = np.asarray(obs["goal_embedding"], dtype=np.float32)
         if text.shape != (self.config.text_dim,):
             raise UserError(f"goal_embedding has shape {text.shape}, but this policy was trained with the "
@@ -62,12 +71,8 @@ class NavigationPolicy:
                             "obs['bumped'] = 1 when the previous action was a blocked forward move, else 0")
         prev = torch.tensor([self.config.step_token(int(obs["prev_action"]), int(obs.get("bumped", 0)))])
         logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask)
-        probs = torch.softmax(logits[0], dim=-1)
-        if self.sample:
-            action = int(torch.multinomial(probs, 1, generator=self._generator))
-        else:
-            action = int(torch.argmax(probs))
-        return action, probs.numpy(), float(values[0])
+        action = choose_action(logits[0], self.temperature, self._generator)
+        return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
 
     def act(self, obs: dict[str, Any], env: Any = None) -> int:
         """The action index for ``obs`` (``env`` is accepted for the evaluator's interface and unused)."""
