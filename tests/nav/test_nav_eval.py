@@ -39,13 +39,13 @@ def test_eval_random_over_seeds_and_a_checkpoint(two_rooms_episodes, tmp_path):
     record = json.loads(out.read_text())["episodes"][0]
     assert 1 <= record["steps"] <= 3
     sampled = []
-    for run in range(2):  # --sample draws actions from the policy's distribution, seeded: repeatable
-        out = tmp_path / f"sampled{run}.json"
-        assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--n", "2", "--max-steps", "8",
-                     "--sample", "--json", str(out), "--pictures", "0", "--quiet"]) == 0
+    for workers in ("1", "1", "2"):  # --sample draws from the policy's distribution, seeded per episode
+        out = tmp_path / f"sampled{len(sampled)}.json"
+        assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--n", "3", "--max-steps", "8",
+                     "--sample", "--workers", workers, "--json", str(out), "--pictures", "0", "--quiet"]) == 0
         sampled.append(json.loads(out.read_text()))
     assert sampled[0]["sample"] is True and sampled[0]["temperature"] == 1.0
-    assert sampled[0]["episodes"] == sampled[1]["episodes"]
+    assert sampled[0]["episodes"] == sampled[1]["episodes"] == sampled[2]["episodes"]
     out = tmp_path / "tempered.json"
     assert main(["eval", "--policy", str(checkpoint), "--episodes", str(path), "--n", "1", "--max-steps", "3",
                  "--temperature", "0.5", "--json", str(out), "--pictures", "0", "--quiet"]) == 0

@@ -64,7 +64,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _switch_args(algo: str, steps: int) -> list[str]:
     if algo == "early-switch":
-        return ["--switch-start-steps", str(int(0.2 * steps)), "--switch-end-steps", str(max(int(0.3 * steps), 1 + int(0.2 * steps)))]
+        start = int(0.2 * steps)
+        return ["--switch-start-steps", str(start), "--switch-end-steps", str(max(int(0.3 * steps), 1 + start))]
     if algo == "dagrl":
         return ["--dagrl-switch-steps", str(int(0.2 * steps))]
     return []
@@ -99,8 +100,8 @@ class AblatedObservation:
     def __init__(self, policy, mode: str):
         self.policy, self.mode = policy, mode
 
-    def reset(self) -> None:
-        self.policy.reset()
+    def reset(self, seed: int) -> None:
+        self.policy.reset(seed)
 
     def act(self, obs: dict, env) -> int:
         if self.mode == "mask":

@@ -23,11 +23,12 @@ from ovnav.nav.teachers import TEACHERS, build_teacher
 from ovnav.paths import resolve_policy_path
 
 CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
-"""``load_navigation_policy(path, seed, temperature) -> policy`` with ``reset()`` and ``act(obs, env) -> int``."""
+"""``load_navigation_policy(path, seed, temperature) -> policy`` with ``reset(seed)`` and ``act(obs, env) -> int``."""
 
 
 class Policy(Protocol):
-    def reset(self) -> None: ...
+    def reset(self, seed: int) -> None:
+        """Start an episode; a sampling checkpoint draws that episode's actions from ``seed``."""
 
     def act(self, obs: dict[str, Any], env: ObjectNavEnv) -> int: ...
 
@@ -39,7 +40,8 @@ class TeacherPolicy:
         self.teacher = build_teacher(name, seed)
         self._fresh = True
 
-    def reset(self) -> None:
+    def reset(self, seed: int) -> None:
+        """Start an episode (a teacher keeps the random stream it was built with)."""
         self._fresh = True
 
     def act(self, obs: dict[str, Any], env: ObjectNavEnv) -> int:
@@ -81,8 +83,9 @@ class EvalRun:
 def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, index: int) -> EpisodeResult:
     """One episode; when the env has a teacher (``EnvConfig.teacher``), its label of every state the
     policy acts in is counted against the action taken (``EpisodeResult.action_audit``)."""
-    obs, info = env.reset(seed=seed * 1_000_003 + index, options={"episode_id": episode.episode_id})
-    policy.reset()
+    episode_seed = seed * 1_000_003 + index
+    obs, info = env.reset(seed=episode_seed, options={"episode_id": episode.episode_id})
+    policy.reset(episode_seed)
     audit = new_matrix(env.action_space.n) if "teacher_action" in info else None
     terminated = truncated = False
     while not (terminated or truncated):
@@ -109,9 +112,10 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     ``wrap`` turns the env into the one the policy sees (e.g. predicted goal masks,
     ``ovnav.perception.predicted_masks.wrap_env``); a wrapper's ``seg_metrics`` end up in the run.
     ``workers`` > 1 deals the episodes to that many spawned processes (``wrap`` must then pickle);
-    every episode keeps its reset seed, so deterministic policies (greedy checkpoints, the expert,
-    shortest path) give the same records, while a sampling policy's or a wrapper's random draws
-    come from other streams. ``temperature`` > 0: checkpoints draw their actions instead of taking the argmax."""
+    every episode keeps its reset seed, which also seeds a sampling checkpoint's draws, so checkpoints
+    (greedy or sampled), the expert and shortest path give the same records, while the random
+    teacher's and a wrapper's random draws come from other streams. ``temperature`` > 0: checkpoints
+    draw their actions instead of taking the argmax."""
     ordered = sorted(episodes, key=lambda e: e.scene)
     pictured = {e.episode_id for e in episodes[:pictures]}
     first = load_policy(policy_spec, seeds[0], temperature)

@@ -53,9 +53,12 @@ class NavigationPolicy:
         self.temperature = temperature
         self._generator = torch.Generator().manual_seed(seed)
 
-    def reset(self) -> None:
-        """Start a new episode (clears the step cache)."""
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode (clears the step cache); with ``seed``, its sampled actions are drawn from it,
+        so an episode's draws do not depend on the episodes run before it."""
         self.runner.reset()
+        if seed is not None:
+            self._generator.manual_seed(seed)
 
     def decide(self, obs: dict[str, Any]) -> tuple[int, np.ndarray, float]:
         """One step: (action index, the policy's action probabilities (A,) at temperature 1, value estimate)."""
