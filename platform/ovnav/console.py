@@ -2,6 +2,7 @@
 with errors that name the file."""
 
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -33,9 +34,23 @@ def read_json_file(path: str | Path, missing: str) -> Any:
         raise UserError(f"{path}: not valid JSON ({err})") from None
 
 
+def _finite(obj: Any) -> Any:
+    """``obj`` with every infinite or NaN float (numpy's too) replaced by None, in dicts, lists and arrays."""
+    if isinstance(obj, dict):
+        return {key: _finite(value) for key, value in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(value) for value in obj]
+    if isinstance(obj, np.ndarray):
+        return _finite(obj.tolist())
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
 def to_json(obj: Any) -> str:
-    """Serialise ``obj`` (dicts, lists, numpy scalars and arrays, paths) as indented JSON."""
-    return json.dumps(obj, indent=2, default=_default)
+    """Serialise ``obj`` (dicts, lists, numpy scalars and arrays, paths) as indented, strict JSON: an
+    infinite or NaN float (an unreachable distance, the mean of no values) is written as null."""
+    return json.dumps(_finite(obj), indent=2, default=_default, allow_nan=False)
 
 
 def emit(obj: Any, as_json: bool, text: str | None = None) -> None:

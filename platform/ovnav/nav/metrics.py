@@ -50,6 +50,9 @@ class EpisodeResult:
     path_m: float
     geodesic_distance_m: float
     final_distance_m: float
+    """Geodesic metres to the nearest goal viewpoint at the end; ``inf`` (null in the JSON records) when
+    the robot ended where the navigable grid does not reach, e.g. a pocket it squeezed into through a
+    gap narrower than the grid allows."""
     seed: int
     stopped: bool
     closest_distance_m: float | None = None
