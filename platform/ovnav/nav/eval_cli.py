@@ -48,7 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_temperature_arguments(parser, seeded_by="the seed, 0..K-1 of --seeds")
     parser.add_argument("--workers", type=int, default=1,
-                        help="episodes run in this many processes (same records for deterministic policies)")
+                        help="episodes run in this many processes (the same records for checkpoints, greedy or "
+                             "sampled, and for every teacher but random)")
     parser.add_argument("--audit-teacher", default=None, metavar="TEACHER",
                         help="have this teacher (expert, expert-tolerant, shortest-path) label every state the "
                              "policy acts in, and count its labels against the actions taken")
