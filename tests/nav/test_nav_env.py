@@ -209,3 +209,28 @@ def test_info_tracks_first_sight_of_the_goal_and_the_closest_approach(two_rooms_
         assert info["success"] and info["goal_first_seen_step"] is not None
     finally:
         env.close()
+
+
+def test_depth_gives_the_goal_distance_and_a_forward_move_shortens_it(two_rooms_episodes, embeddings):
+    """The observation's ``depth_m`` is metric: facing the vase (a 0.15 m radius cylinder at x = 2.4), the goal
+    depth is the distance from the camera to its near side, and a 0.25 m forward move takes 0.25 m off it."""
+    import mujoco
+
+    from ovnav.policy.goal_depth import goal_depth_m
+
+    template = two_rooms_episodes[1][0]
+    gs = episode_io.GoalSet(template.scene, "vase", ("obj:vase:0",), (np.array([[1.8, -1.5]]),))
+    episode = episode_io.Episode("facing", gs, "vase", (1.0, -1.5), 0.0, 0.8, "val_unseen")
+    env = _env(two_rooms_episodes[0], embeddings, episodes=[episode])
+    try:
+        obs, _ = env.reset(seed=0)
+        assert obs["depth_m"].shape == obs["goal_mask"].shape and obs["depth_m"].dtype == np.float32
+        world = env.world
+        camera_x_m = world.data.cam_xpos[mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_CAMERA,
+                                                           world.camera_name)][0]
+        near_m = float(goal_depth_m(obs["depth_m"], obs["goal_mask"])[0])
+        assert near_m == pytest.approx(2.25 - camera_x_m, abs=0.03)
+        obs, *_ = env.step(Action.MOVE_FORWARD)
+        assert float(goal_depth_m(obs["depth_m"], obs["goal_mask"])[0]) == pytest.approx(near_m - 0.25, abs=0.03)
+    finally:
+        env.close()

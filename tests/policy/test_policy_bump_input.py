@@ -103,8 +103,8 @@ def test_navigation_policy_reads_the_bump(tmp_path):
 def test_prev_action_lr_scale_moves_the_embedding_that_much_faster():
     torch.manual_seed(0)
     network = with_bump_input(build_policy("tiny"))
-    assert len(param_groups(network, 1.0)) == 1  # the default keeps one group (older runs resume)
-    groups = param_groups(network, 25.0)
+    assert len(param_groups(network, {"prev_action_embedding": 1.0})) == 1  # the default: one group (older runs resume)
+    groups = param_groups(network, {"prev_action_embedding": 25.0, "goal_depth_embedding": 30.0})
     assert [len(g["params"]) for g in groups] == [len(list(network.parameters())) - 1, 1]
     assert groups[1]["params"][0] is network.prev_action_embedding.weight
     optimizer = torch.optim.Adam(groups, lr=1.0)

@@ -133,6 +133,19 @@ class CheckpointPolicy:
         return Decision(Action(action), probs, value)
 
 
+def takes_goal_depth(name: str | None) -> bool:
+    """Whether the policy ``name`` (as ``build_policy`` takes it) reads the depth image: a checkpoint with the
+    goal-depth input (``PolicyConfig.goal_depth_input``). Reads the checkpoint's config only."""
+    from ovnav.nav.teachers import TEACHERS
+
+    name = name or DEFAULT_POLICY
+    if name == "random" or name in TEACHERS:
+        return False
+    from ovnav.policy.checkpoint import read_config
+
+    return read_config(resolve_policy_path(name)).goal_depth_input
+
+
 def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0) -> NavPolicy:
     """``random`` (any backend), ``expert`` or ``shortest-path`` (sim teachers), or a policy directory
     (acting greedily at ``temperature`` 0, else drawing from softmax(logits / temperature), seeded by ``seed``)."""

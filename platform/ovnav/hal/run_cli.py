@@ -53,17 +53,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
-def make_robot(args: argparse.Namespace) -> Robot:
+DEPTH_ADVICE = {"real": "set zedx: depth: true in the --robot-config file",
+                "replay": "record with a policy or robot config that retrieves depth"}
+
+
+def make_robot(args: argparse.Namespace, depth: bool = False) -> Robot:
+    """The --backend robot; with ``depth`` (a policy that reads the depth image) one that gives ``depth_m``,
+    else a UserError that says how to get it."""
     cls = backend_class(args.backend)
     if args.backend == "sim":
-        return cls(args.scene, camera=args.camera, seed=args.seed, max_speed_mps=args.max_speed)
+        return cls(args.scene, camera=args.camera, seed=args.seed, max_speed_mps=args.max_speed, depth=depth)
     if args.backend == "real":
         from ovnav.hal.config import load_config
 
-        return cls(load_config(args.robot_config), max_speed_mps=args.max_speed)
-    if args.log is None:
+        robot = cls(load_config(args.robot_config), max_speed_mps=args.max_speed)
+    elif args.log is None:
         raise UserError("--backend replay needs --log RECORDING.mcap")
-    return cls(args.log, max_speed_mps=args.max_speed)
+    else:
+        robot = cls(args.log, max_speed_mps=args.max_speed)
+    if depth and "depth_m" not in robot.observation_features:
+        raise UserError(f"the policy takes the goal depth, but the {args.backend} robot gives no depth image; "
+                        f"{DEPTH_ADVICE[args.backend]}")
+    return robot
 
 
 def make_masker(name: str, weights: Path | None = None):
@@ -194,10 +205,10 @@ def summary_text(summary: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ovnav.hal.policies import build_policy
+    from ovnav.hal.policies import build_policy, takes_goal_depth
 
     temperature = temperature_from_args(args)
-    robot = make_robot(args)
+    robot = make_robot(args, depth=takes_goal_depth(args.policy))
     goals = list(args.goal)
     agreement = None
     if args.backend == "replay":

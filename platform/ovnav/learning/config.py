@@ -55,6 +55,9 @@ class TrainConfig:
     """learning-rate multiplier of the previous-action embedding (e.g. 30 when --bump-input adds rows to a
     trained network: Adam moves a weight about lr per step, and the new rows start as copies that must
     travel as far apart as the trained rows are)"""
+    goal_depth_lr_scale: float = 1.0
+    """learning-rate multiplier of the goal-depth Linear (``--goal-depth-input``), which starts at zero on a
+    trained network"""
     adam_eps: float = 1e-5
     """Adam epsilon (Table B)"""
     max_grad_norm: float = 0.2
@@ -135,6 +138,7 @@ class TrainConfig:
             (self.algo in ALGOS, "algo", f"choose one of {', '.join(ALGOS)}"),
             (self.lr_schedule in ("linear", "constant"), "lr_schedule", "choose linear or constant"),
             (self.prev_action_lr_scale > 0.0, "prev_action_lr_scale", "must be > 0"),
+            (self.goal_depth_lr_scale > 0.0, "goal_depth_lr_scale", "must be > 0"),
             (self.ealm_lambda_mode in ("ema", "per-sample"), "ealm_lambda_mode", "choose ema or per-sample"),
             (self.ealm_h_high > self.ealm_h_low, "ealm_h_high", "must exceed ealm_h_low"),
             (0.0 <= self.ealm_ema_decay < 1.0, "ealm_ema_decay", "must be in [0, 1)"),

@@ -3,7 +3,8 @@
 Per frame (``frame_inputs``, once, stored in the rollout): the frozen encoder's features (N, Di),
 the goal mask squashed to ``mask_px`` x ``mask_px`` uint8 by the deployed policy's
 ``squash_mask`` (max pooling: small far objects survive), the goal embedding (N, Dt) and the previous-action
-token (``PolicyConfig.step_token``: with the bump when the network takes it).
+token (``PolicyConfig.step_token``: with the bump when the network takes it), and for a network with the
+goal-depth input the goal's distance (``ovnav.policy.goal_depth``) from the frame's depth under its mask.
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
 GT mask, else it is the input mask (method.md, "Segmentation head").
 
@@ -18,6 +19,7 @@ import numpy as np
 import torch
 
 from ovnav.policy.config import PolicyConfig, preset
+from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder
 from ovnav.policy.model import OVSegDT
 from ovnav.policy.navigator import squash_mask
@@ -59,6 +61,8 @@ class OVSegDTAgent:
             "prev_action": cfg.step_token(torch.as_tensor(np.asarray(obs["prev_action"]), dtype=torch.long),
                                           torch.as_tensor(np.asarray(obs["bumped"]), dtype=torch.long)),
         }
+        if cfg.goal_depth_input:
+            inputs["goal_depth_m"] = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))
         if "seg_target" in obs:
             inputs["seg_target"] = resize_mask(obs["seg_target"], cfg.mask_px)
         return inputs
@@ -76,7 +80,7 @@ class OVSegDTAgent:
         cache = {**state, "valid": state["valid"] & ~fresh, "kv_valid": state["kv_valid"] & ~fresh}
         logits, values, *cache = self.network.step_exact_fast(
             inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d), inputs["mask"].to(d),
-            episode_step.to(d), *(cache[k] for k in self.STATE_KEYS))
+            episode_step.to(d), *(cache[k] for k in self.STATE_KEYS), goal_depth_m=self._goal_depth(inputs))
         return logits.cpu(), values.cpu(), dict(zip(self.STATE_KEYS, cache))
 
     def forward_chunks(self, inputs, position_ids, valid):
@@ -84,12 +88,17 @@ class OVSegDTAgent:
         if self.mask_encoder_frozen:
             self.network.goal_mask_encoder.eval()  # no running-statistics updates during the update pass
         out = self.network(inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d),
-                           inputs["mask"].to(d), position_ids.to(d), valid.to(d), with_seg=True)
+                           inputs["mask"].to(d), position_ids.to(d), valid.to(d), with_seg=True,
+                           goal_depth_m=self._goal_depth(inputs))
         v = valid.to(d)
         target = inputs.get("seg_target", inputs["mask"]).to(d)
         cfg = self.policy_config
         seg = seg_loss(out.seg_logits[v], target[v], cfg.seg_points, cfg.seg_oversample, cfg.seg_importance)
         return out.logits.cpu(), out.values.cpu(), seg.cpu()
+
+    def _goal_depth(self, inputs: dict[str, torch.Tensor]) -> torch.Tensor | None:
+        """The inputs' goal distances on the network's device, None for a network without that input."""
+        return inputs["goal_depth_m"].to(self.device) if self.policy_config.goal_depth_input else None
 
     def save_policy(self, out_dir: Path, metadata: dict) -> Path:
         """The network as a policy checkpoint (``ovnav.policy.checkpoint``: safetensors + JSON).

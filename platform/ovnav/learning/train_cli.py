@@ -55,6 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bump-input", action="store_true",
                         help="the network also takes the bump (was the last action a blocked forward move?); with "
                              "--init, the checkpoint's network gains that input and starts computing the same function")
+    parser.add_argument("--goal-depth-input", action="store_true",
+                        help="the network also takes the goal's distance from the depth image (not in the paper; "
+                             "ovnav.policy.goal_depth); with --init, the checkpoint's network gains that input and "
+                             "starts computing the same function")
     parser.add_argument("--encoder-weights", default=None, help="local weights of the image encoder (SigLIP)")
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads per rank")
@@ -87,6 +91,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "teacher": args.teacher,
         "init": str(args.init) if args.init else None,
         "bump_input": bool(args.bump_input),
+        "goal_depth_input": bool(args.goal_depth_input),
         "segmenter": args.segmenter,
         "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None,
         "segmenter_thresholds": str(args.segmenter_thresholds) if args.segmenter_thresholds else None,
@@ -113,7 +118,8 @@ def env_wrapper(settings: dict):
 
 def policy_config_of(settings: dict):
     """The network to train: the saved one on --resume, else the --init checkpoint's (a --config
-    given with it must agree), else the --config preset; with --bump-input, that network taking the bump."""
+    given with it must agree), else the --config preset; with --bump-input / --goal-depth-input, that network
+    taking the bump / the goal depth."""
     from dataclasses import replace
 
     from ovnav.policy.checkpoint import load_checkpoint
@@ -121,23 +127,28 @@ def policy_config_of(settings: dict):
 
     if settings.get("policy_config"):
         return config_from_dict(settings["policy_config"], source="the run's config.json")
-    bump = bool(settings.get("bump_input"))
+    added = {name: True for name in ("bump_input", "goal_depth_input") if settings.get(name)}
     if not settings.get("init"):
-        return replace(preset(settings["policy"]), bump_input=bump).validate()
+        return replace(preset(settings["policy"]), **added).validate()
     init_config = load_checkpoint(settings["init"]).config
     if settings.get("policy") and preset(settings["policy"]) != init_config:
         raise UserError(f"--config {settings['policy']} differs from the network of --init {settings['init']}; "
                         "drop --config to fine-tune the checkpoint's own network")
-    return replace(init_config, bump_input=True) if bump else init_config
+    return replace(init_config, **added)
 
 
 def init_network(settings: dict):
-    """The --init checkpoint's network, given the bump input when the run asks for it (``with_bump_input``)."""
+    """The --init checkpoint's network, given the bump and goal-depth inputs when the run asks for them
+    (``with_bump_input``, ``with_goal_depth_input``)."""
     from ovnav.policy.checkpoint import load_checkpoint
-    from ovnav.policy.model import with_bump_input
+    from ovnav.policy.model import with_bump_input, with_goal_depth_input
 
     model = load_checkpoint(settings["init"]).model
-    return with_bump_input(model) if settings.get("bump_input") and not model.cfg.bump_input else model
+    if settings.get("bump_input") and not model.cfg.bump_input:
+        model = with_bump_input(model)
+    if settings.get("goal_depth_input") and not model.cfg.goal_depth_input:
+        model = with_goal_depth_input(model)
+    return model
 
 
 def _episodes_file(settings: dict, run_dir: Path, seed: int, is_main: bool) -> Path:

@@ -60,16 +60,17 @@ class VectorEnv(Protocol):
     def close(self) -> None: ...
 
 
-def param_groups(network: torch.nn.Module, prev_action_lr_scale: float) -> list[dict]:
-    """The optimiser's groups: every trainable weight in one group, or with a ``prev_action_lr_scale`` other
-    than 1 the previous-action embedding's weights (``prev_action_embedding.*``) in a second group with that
-    ``lr_scale``; ``update.set_learning_rate`` sets each group's lr to the update's lr times its scale."""
+def param_groups(network: torch.nn.Module, lr_scales: dict[str, float]) -> list[dict]:
+    """The optimiser's groups: the trainable weights in one group with ``lr_scale`` 1, and for each module name of
+    ``lr_scales`` whose scale is not 1 (e.g. ``prev_action_embedding``) that module's weights in a group of their own
+    with that ``lr_scale``; ``update.set_learning_rate`` sets each group's lr to the update's lr times its scale."""
     trainable = [(name, p) for name, p in network.named_parameters() if p.requires_grad]
-    if prev_action_lr_scale == 1.0:
-        return [{"params": [p for _, p in trainable], "lr_scale": 1.0}]
-    scaled = [name.startswith("prev_action_embedding.") for name, _ in trainable]
-    return [{"params": [p for (_, p), s in zip(trainable, scaled) if not s], "lr_scale": 1.0},
-            {"params": [p for (_, p), s in zip(trainable, scaled) if s], "lr_scale": float(prev_action_lr_scale)}]
+    scaled = [(module, float(scale)) for module, scale in lr_scales.items() if scale != 1.0]
+    groups = [{"params": [], "lr_scale": 1.0}] + [{"params": [], "lr_scale": scale} for _, scale in scaled]
+    for name, p in trainable:
+        index = next((i + 1 for i, (module, _) in enumerate(scaled) if name.startswith(module + ".")), 0)
+        groups[index]["params"].append(p)
+    return [g for g in groups if g["params"] or g["lr_scale"] == 1.0]
 
 
 class Trainer:
@@ -85,8 +86,9 @@ class Trainer:
         n, t = venv.num_envs, config.rollout_steps
         self.storage = RolloutStorage(t, n)
         self.params = [p for p in agent.network.parameters() if p.requires_grad]
-        self.optimizer = torch.optim.Adam(param_groups(agent.network, config.prev_action_lr_scale), lr=config.lr,
-                                          eps=config.adam_eps)
+        lr_scales = {"prev_action_embedding": config.prev_action_lr_scale,
+                     "goal_depth_embedding": config.goal_depth_lr_scale}
+        self.optimizer = torch.optim.Adam(param_groups(agent.network, lr_scales), lr=config.lr, eps=config.adam_eps)
         module = ChunkForward(agent)
         if ctx.enabled:
             ids = [ctx.device.index] if ctx.device.type == "cuda" else None

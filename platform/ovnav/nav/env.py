@@ -8,7 +8,9 @@ Observation (dict): ``rgb`` (H, W, 3) uint8 of the camera profile; ``goal_mask``
 union of every instance of the goal category from the segmentation pass; ``goal_embedding`` (D,)
 float32 (the text encoder's embedding of the goal text, computed once per distinct text);
 ``prev_action`` int (0 at episode start, else action + 1); ``bumped`` int 1 when that action was a
-blocked forward move (what the Create 3's bumper reports), else 0; ``goal_text`` str.
+blocked forward move (what the Create 3's bumper reports), else 0; ``goal_text`` str; ``depth_m`` (H, W)
+float32, metres along the optical axis (the segmentation pass's depth buffer; the far clipping distance where
+nothing is drawn), the same key and units as the robot's ZED X depth (``ovnav.hal``).
 
 Info: ``episode_id``, ``scene``, ``goal_text``, ``step``, ``distance_to_goal_m`` (geodesic to the nearest
 viewpoint), ``success``, ``spl``, ``collisions`` (blocked forward moves so far), ``collided`` (this
@@ -19,7 +21,8 @@ teacher is configured, ``teacher_action`` (what it would do in the state just ob
 labels).
 
 One step: the action runs closed-loop in the physics (``World.execute``), then one render with the
-RGB and segmentation passes only (no depth), then the O(1) distance lookup and the reward. STOP
+RGB and segmentation passes (the depth comes with the latter's read-back), then the O(1) distance lookup
+and the reward. STOP
 ends the episode (terminated); after ``max_steps`` steps it is truncated. Each goal set's distance
 field is computed once (first episode that uses it) and cached; a scene's world, renderer and grid
 are built when an episode first needs that scene.
@@ -134,6 +137,7 @@ class ObjectNavEnv(gym.Env):
             "prev_action": gym.spaces.Discrete(7),
             "bumped": gym.spaces.Discrete(2),
             "goal_text": gym.spaces.Text(GOAL_TEXT_MAX_CHARS, min_length=1, charset=GOAL_TEXT_CHARSET),
+            "depth_m": gym.spaces.Box(0.0, np.inf, (h, w), np.float32),
         })
         self.action_space = gym.spaces.Discrete(6 if config.look_actions else len(NAV_ACTIONS))
         self.render_mode = "rgb_array"
@@ -163,7 +167,7 @@ class ObjectNavEnv(gym.Env):
         self._check_scene_digest(name)
         world = World(resolve_scene(name), camera=self.camera, seed=self.world_seed)
         renderer = CameraRenderer(world.model, world.camera_name, self.camera.width_px, self.camera.height_px,
-                                  world.labels, depth=False, segmentation=True)
+                                  world.labels, depth=True, segmentation=True)
         grid, graph = scene_grid(name)
         model, data = compile_scene(name)
         labels = label_model(model, name)
@@ -334,6 +338,7 @@ class ObjectNavEnv(gym.Env):
             "prev_action": prev_action_token(action),
             "bumped": int(collided),
             "goal_text": self.episode.goal_text,
+            "depth_m": frame.depth_m,
         }
         return obs, mask_area_units(int(mask.sum()), *mask.shape, self.config.reward)
 

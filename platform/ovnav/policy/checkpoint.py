@@ -107,6 +107,14 @@ def _read_json(file: Path) -> dict:
     return data
 
 
+def read_config(path: str | Path) -> PolicyConfig:
+    """The network config of the checkpoint directory ``path`` alone (no weights read)."""
+    file = Path(path) / CONFIG_FILE
+    if not file.is_file():
+        raise UserError(f"policy checkpoint {path} lacks {CONFIG_FILE}; save it again with save_checkpoint")
+    return config_from_dict(_read_json(file), source=str(file))
+
+
 def load_checkpoint(path: str | Path, device: torch.device | str = "cpu") -> Checkpoint:
     """Read a checkpoint directory written by ``save_checkpoint``; a UserError explains what is wrong."""
     from safetensors import SafetensorError

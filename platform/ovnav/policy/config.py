@@ -34,6 +34,9 @@ class PolicyConfig:
     bump_input: bool = False
     """The previous-action token also says whether that action was a blocked forward move (the Create 3's
     bump): with it the embedding has a second copy of the vocabulary, rows ``prev_action_tokens`` and up."""
+    goal_depth_input: bool = False
+    """The step token also gets the goal's distance from the depth image (``ovnav.policy.goal_depth``), added
+    through its own Linear (``OVSegDT.goal_depth_embedding``); not in the paper."""
     mask_px: int = 224
     """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
     mask_stages: tuple[int, ...] = (32, 64, 128, 256)

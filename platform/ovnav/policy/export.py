@@ -7,7 +7,8 @@ PyTorch (onnxruntime on the robot computer) carries the cache between calls exac
 
 Inputs:  image_features (N, Di) f32, text (N, Dt) f32, prev_action (N,) i64 (the previous-action token of
          ``PolicyConfig.step_token``, bump included when the policy takes it), goal_mask (N, 224, 224)
-         f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool.
+         f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool,
+         and for a policy with the goal-depth input goal_depth_m (N,) f32 (metres, NaN = not seen).
 Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).
 
 Uses torch's TorchScript-based exporter (``dynamo=False``, deprecated since torch 2.9): the newer
@@ -24,8 +25,14 @@ from ovnav.errors import UserError
 from ovnav.policy.model import OVSegDT
 
 INPUTS = ("image_features", "text", "prev_action", "goal_mask", "positions", "tokens", "token_positions", "valid")
+"""The step graph's inputs; ``input_names`` adds ``goal_depth_m`` for a policy with the goal-depth input."""
 OUTPUTS = ("logits", "values", "tokens_out", "token_positions_out", "valid_out")
 OPSET = 17
+
+
+def input_names(model: OVSegDT) -> tuple[str, ...]:
+    """The exported graph's input names, in ``OVSegDT.step``'s argument order."""
+    return INPUTS + (("goal_depth_m",) if model.cfg.goal_depth_input else ())
 
 
 class _StepGraph(torch.nn.Module):
@@ -38,10 +45,12 @@ class _StepGraph(torch.nn.Module):
 
 
 def example_inputs(model: OVSegDT, n_envs: int, steps_done: int = 0, seed: int = 0) -> tuple[torch.Tensor, ...]:
-    """Random step inputs for ``n_envs`` environments with empty caches at step ``steps_done``."""
+    """Random step inputs for ``n_envs`` environments with empty caches at step ``steps_done`` (``input_names``;
+    goal distances in [0, 5) m, the first environment's NaN)."""
     cfg = model.cfg
     g = torch.Generator().manual_seed(seed)
     tokens, token_positions, valid = model.empty_window(n_envs)
+    depth = (5.0 * torch.rand(n_envs, generator=g)).index_fill(0, torch.tensor([0]), float("nan"))
     return (
         torch.randn(n_envs, cfg.image_dim, generator=g),
         torch.nn.functional.normalize(torch.randn(n_envs, cfg.text_dim, generator=g), dim=-1),
@@ -49,7 +58,7 @@ def example_inputs(model: OVSegDT, n_envs: int, steps_done: int = 0, seed: int =
         (torch.rand(n_envs, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),
         torch.full((n_envs,), steps_done, dtype=torch.long),
         tokens, token_positions, valid,
-    )
+    ) + ((depth,) if cfg.goal_depth_input else ())
 
 
 def export_onnx(model: OVSegDT, path: str | Path, n_envs: int = 1) -> Path:
@@ -59,12 +68,13 @@ def export_onnx(model: OVSegDT, path: str | Path, n_envs: int = 1) -> Path:
         raise UserError(f"ONNX output {path} must end in .onnx")
     path.parent.mkdir(parents=True, exist_ok=True)
     model = model.eval()
-    dynamic = {name: {0: "n_envs"} for name in INPUTS + OUTPUTS}
+    names = input_names(model)
+    dynamic = {name: {0: "n_envs"} for name in names + OUTPUTS}
     tmp = path.with_name(f".{path.name}.tmp")
     try:
         with torch.no_grad(), warnings.catch_warnings():
             warnings.simplefilter("ignore", torch.jit.TracerWarning)  # shape checks traced as constants
-            torch.onnx.export(_StepGraph(model), example_inputs(model, n_envs), str(tmp), input_names=list(INPUTS),
+            torch.onnx.export(_StepGraph(model), example_inputs(model, n_envs), str(tmp), input_names=list(names),
                               output_names=list(OUTPUTS), dynamic_axes=dynamic, opset_version=OPSET, dynamo=False)
         tmp.replace(path)
     finally:
@@ -85,13 +95,13 @@ def check_onnx(model: OVSegDT, path: str | Path, n_envs: int = 2, steps: int = 0
     for t in range(steps):
         inputs = list(example_inputs(model, n_envs, steps_done=t, seed=seed + t))
         if torch_cache is not None:
-            inputs_torch = inputs[:5] + torch_cache
-            inputs_onnx = [x.numpy() for x in inputs[:5]] + onnx_cache
+            inputs_torch = inputs[:5] + torch_cache + inputs[8:]
+            inputs_onnx = [x.numpy() for x in inputs[:5]] + onnx_cache + [x.numpy() for x in inputs[8:]]
         else:
             inputs_torch, inputs_onnx = inputs, [x.numpy() for x in inputs]
         with torch.no_grad():
             logits, values, *torch_cache = model.step(*inputs_torch)
-        feeds = dict(zip(INPUTS, inputs_onnx))
+        feeds = dict(zip(input_names(model), inputs_onnx))
         o_logits, o_values, *onnx_cache = session.run(list(OUTPUTS), feeds)
         worst = max(worst, float(np.abs(o_logits - logits.numpy()).max()), float(np.abs(o_values - values.numpy()).max()))
     return worst

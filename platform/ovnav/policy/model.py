@@ -5,7 +5,7 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
     [ image feature (Di) | text-goal embedding (Dt) | previous-action embedding (32) | goal-mask feature (128) ]
       frozen encoder,      precomputed per text,     7 entries (0 = start),          ResNet9-GN on the mask
                                                      (14 with ``bump_input``)
-    -> Linear -> 512
+    -> Linear -> 512   (+ Linear(goal-depth features) with ``goal_depth_input``, ``ovnav.policy.goal_depth``)
 
 then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
 512-d output: actor Linear -> action logits (categorical), critic Linear -> value, and the auxiliary
@@ -23,6 +23,7 @@ import torch
 from torch import nn
 
 from ovnav.errors import UserError
+from ovnav.policy import goal_depth
 from ovnav.policy.config import PolicyConfig, preset
 from ovnav.policy.mask_encoder import GoalMaskEncoder
 from ovnav.policy.seg_head import SegmentationHead
@@ -67,6 +68,8 @@ class OVSegDT(nn.Module):
         self.goal_mask_encoder = GoalMaskEncoder(cfg.mask_stages, cfg.mask_dim)
         self.prev_action_embedding = nn.Embedding(cfg.prev_embedding_rows, cfg.prev_action_dim)
         self.fusion = nn.Linear(cfg.token_dim, cfg.d_model)
+        self.goal_depth_embedding = (nn.Linear(goal_depth.FEATURES, cfg.d_model, bias=False) if cfg.goal_depth_input
+                                     else None)
         self.transformer = CausalTransformer(cfg.d_model, cfg.n_layers, cfg.n_heads, cfg.mlp_hidden,
                                              cfg.rope_base, cfg.norm_eps)
         self.actor = nn.Linear(cfg.d_model, cfg.n_actions)
@@ -78,12 +81,17 @@ class OVSegDT(nn.Module):
         nn.init.zeros_(self.critic.bias)
 
     def tokens(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
-               goal_mask: torch.Tensor) -> torch.Tensor:
+               goal_mask: torch.Tensor, goal_depth_m: torch.Tensor | None = None) -> torch.Tensor:
         """Fuse one step's inputs; every argument has the same leading dims L (e.g. (B, T) or (N,)).
 
         image_features (*L, Di) float; text (*L, Dt) float; prev_action (*L,) long tokens in
-        [0, cfg.prev_embedding_rows) (``PolicyConfig.step_token``); goal_mask (*L, 224, 224) float or uint8 -> (*L, C).
+        [0, cfg.prev_embedding_rows) (``PolicyConfig.step_token``); goal_mask (*L, 224, 224) float or uint8;
+        goal_depth_m (*L,) float metres, NaN = not seen (``goal_depth.goal_depth_m``), needed exactly when
+        ``cfg.goal_depth_input`` -> (*L, C).
         """
+        if (goal_depth_m is None) == self.cfg.goal_depth_input:
+            raise UserError("this policy takes the goal-depth input; pass goal_depth_m" if self.cfg.goal_depth_input
+                            else "this policy has no goal-depth input; do not pass goal_depth_m")
         lead = prev_action.shape
         mask_feature = self.goal_mask_encoder(goal_mask.reshape(-1, *goal_mask.shape[-2:]))  # (prod L, 128)
         token = torch.cat([
@@ -92,22 +100,27 @@ class OVSegDT(nn.Module):
             self.prev_action_embedding(prev_action.long()),
             mask_feature.view(*lead, -1),
         ], dim=-1)  # (*L, Di + Dt + 32 + 128)
-        return self.fusion(token)
+        fused = self.fusion(token)
+        if self.goal_depth_embedding is not None:
+            fused = fused + self.goal_depth_embedding(goal_depth.goal_depth_features(goal_depth_m))
+        return fused
 
     def forward(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                 goal_mask: torch.Tensor, positions: torch.Tensor, valid: torch.Tensor | None = None,
-                segment_ids: torch.Tensor | None = None, with_seg: bool = True) -> PolicyOutput:
+                segment_ids: torch.Tensor | None = None, with_seg: bool = True,
+                goal_depth_m: torch.Tensor | None = None) -> PolicyOutput:
         """A chunk of steps at once (training, or the full-window reference of inference).
 
         image_features (B, T, Di); text (B, T, Dt) or (B, Dt) (one goal per chunk); prev_action
         (B, T) long; goal_mask (B, T, 224, 224) float/uint8; positions (B, T) long, contiguous per
         episode (the trainer adds a random offset in [0, 500 - T]); valid (B, T) bool, False =
-        padding; segment_ids (B, T) long, tokens attend only within their segment (episode).
+        padding; segment_ids (B, T) long, tokens attend only within their segment (episode);
+        goal_depth_m (B, T) float (``tokens``).
         """
         b, t = prev_action.shape
         if text.dim() == 2:
             text = text[:, None, :].expand(b, t, -1)
-        x = self.tokens(image_features, text, prev_action, goal_mask)  # (B, T, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (B, T, C)
         allowed = attention_allowed(positions, self.cfg.context, valid, segment_ids)
         hidden = self.transformer(x, positions.long(), allowed)  # (B, T, C)
         seg = self.seg_logits(hidden) if with_seg else None
@@ -129,7 +142,7 @@ class OVSegDT(nn.Module):
 
     def step(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
              goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor, token_positions: torch.Tensor,
-             valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+             valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """One step for N environments; exactly the chunk forward over each one's last ``context`` steps.
 
         Only the new step is encoded (mask encoder + fusion: the expensive, per-step part); its
@@ -139,10 +152,10 @@ class OVSegDT(nn.Module):
 
         image_features (N, Di); text (N, Dt); prev_action (N,) long; goal_mask (N, 224, 224);
         positions (N,) long = each environment's step index in its episode; tokens, token_positions,
-        valid as from ``empty_window`` (valid cleared where a new episode starts).
+        valid as from ``empty_window`` (valid cleared where a new episode starts); goal_depth_m (N,) (``tokens``).
         Returns logits (N, A), values (N,), tokens, token_positions, valid.
         """
-        x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (N, C)
         return self.step_token(x, positions, tokens, token_positions, valid)
 
     def step_token(self, x: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
@@ -176,16 +189,18 @@ class OVSegDT(nn.Module):
     def step_exact_fast(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                         goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
                         token_positions: torch.Tensor, valid: torch.Tensor, k_cache: torch.Tensor,
-                        v_cache: torch.Tensor, kv_valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+                        v_cache: torch.Tensor, kv_valid: torch.Tensor,
+                        goal_depth_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """``step``'s result (the window forward) at about ``step_kv``'s cost while episodes are young.
 
         Both caches are kept: the per-layer KV cache answers for environments whose step index is
         below ``context`` (there it equals the window exactly), and the window transformer runs
         only for the environments whose window has slid. Arguments as ``step`` followed by the
-        ``empty_kv_cache`` triple; returns logits (N, A), values (N,), then the six cache tensors.
+        ``empty_kv_cache`` triple (and ``goal_depth_m`` as in ``step``); returns logits (N, A), values (N,), then the
+        six cache tensors.
         """
         positions = positions.long()
-        x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (N, C)
         hidden, k_cache, v_cache, kv_valid = self.transformer.step(x, positions, k_cache, v_cache, kv_valid)
         tokens, token_positions, valid = self._write_window(x, positions, tokens, token_positions, valid)
         slid = torch.nonzero(positions >= self.cfg.context)[:, 0]  # (S,)
@@ -205,7 +220,7 @@ class OVSegDT(nn.Module):
 
     def step_kv(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                 goal_mask: torch.Tensor, positions: torch.Tensor, k_cache: torch.Tensor, v_cache: torch.Tensor,
-                valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+                valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """One step against a per-layer sliding-window KV cache (the usual LLM decoding cache).
 
         Cheaper than ``step`` (one query per layer), and identical to it for the first ``context``
@@ -214,7 +229,7 @@ class OVSegDT(nn.Module):
         the receptive field grows to n_layers x (context - 1) steps, which training chunks never
         show. Arguments as ``step`` with k/v_cache, valid from ``empty_kv_cache``.
         """
-        x = self.tokens(image_features, text, prev_action, goal_mask)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (N, C)
         hidden, k_cache, v_cache, valid = self.transformer.step(x, positions.long(), k_cache, v_cache, valid)
         return self.actor(hidden), self.critic(hidden)[:, 0], k_cache, v_cache, valid
 
@@ -233,12 +248,25 @@ def with_bump_input(model: OVSegDT) -> OVSegDT:
     return out.to(rows.device)
 
 
+def with_goal_depth_input(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` that also takes the goal depth (``PolicyConfig.goal_depth_input``) and computes the same
+    function: its ``goal_depth_embedding`` starts at zero, so fine-tuning starts from the trained policy."""
+    if model.cfg.goal_depth_input:
+        raise UserError("this policy already takes the goal-depth input; fine-tune it without --goal-depth-input")
+    out = OVSegDT(replace(model.cfg, goal_depth_input=True))
+    state = dict(model.state_dict())
+    state["goal_depth_embedding.weight"] = torch.zeros_like(out.goal_depth_embedding.weight)
+    out.load_state_dict(state)
+    return out.to(model.fusion.weight.device)
+
+
 def build_policy(cfg: PolicyConfig | str) -> OVSegDT:
     """A randomly initialised network from a config or a preset name (``ovsegdt-siglip``, ``cpu-small`` ...)."""
     return OVSegDT(preset(cfg) if isinstance(cfg, str) else cfg)
 
 
-COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "transformer", "actor", "critic", "seg_head")
+COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "goal_depth_embedding", "transformer", "actor",
+              "critic", "seg_head")
 
 
 def parameter_counts(cfg: PolicyConfig | str) -> dict:
@@ -252,7 +280,8 @@ def parameter_counts(cfg: PolicyConfig | str) -> dict:
 
     with torch.device("meta"):
         net = OVSegDT(cfg)
-    components = {name: sum(p.numel() for p in getattr(net, name).parameters()) for name in COMPONENTS}
+    components = {name: sum(p.numel() for p in getattr(net, name).parameters())
+                  for name in COMPONENTS if getattr(net, name) is not None}
     image = encoder_spec(cfg.image_encoder).params
     trainable = sum(components.values())
     return {

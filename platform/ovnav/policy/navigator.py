@@ -2,7 +2,8 @@
 
 Observation (the env's contract): ``rgb`` (H, W, 3) uint8, ``goal_mask`` (H, W) uint8 0/1,
 ``goal_embedding`` (Dt,) float32 from the policy's text encoder, ``prev_action`` int token, and for a
-policy that takes the bump (``PolicyConfig.bump_input``) ``bumped`` 0/1.
+policy that takes the bump (``PolicyConfig.bump_input``) ``bumped`` 0/1, and for one that takes the goal depth
+(``PolicyConfig.goal_depth_input``) ``depth_m`` (H, W) float32 metres, registered to ``goal_mask``.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
@@ -15,6 +16,7 @@ import torch
 from torch.nn import functional as F
 
 from ovnav.errors import UserError
+from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.inference import PolicyRunner
 
 
@@ -73,7 +75,13 @@ class NavigationPolicy:
             raise UserError("this policy takes the bump input, but the observation has no 'bumped' key; give "
                             "obs['bumped'] = 1 when the previous action was a blocked forward move, else 0")
         prev = torch.tensor([self.config.step_token(int(obs["prev_action"]), int(obs.get("bumped", 0)))])
-        logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask)
+        depth = None
+        if self.config.goal_depth_input:
+            if obs.get("depth_m") is None:
+                raise UserError("this policy takes the goal depth, but the observation has no 'depth_m'; give the "
+                                "depth image in metres at the goal mask's size (on the robot: zedx depth: true)")
+            depth = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))
+        logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth)
         action = choose_action(logits[0], self.temperature, self._generator)
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
 

@@ -39,14 +39,16 @@ class ProfileRequest:
 
 
 def synthetic_inputs(camera: str, text_dim: int, seed: int = 0) -> StepInputs:
-    """A frame at the camera's resolution with the goal covering a central rectangle."""
+    """A frame at the camera's resolution with the goal covering a central rectangle, and a depth image
+    uniform in [0.5, 5) m."""
     cam = camera_profile(camera)
     rng = np.random.default_rng(seed)
     rgb = rng.integers(0, 256, (cam.height_px, cam.width_px, 3), dtype=np.uint8)
     ids = np.zeros((cam.height_px, cam.width_px), np.int32)
     ids[cam.height_px // 3 : cam.height_px // 2, cam.width_px // 4 : cam.width_px // 2] = category_id(by_key(GOAL))
     text = torch.nn.functional.normalize(torch.from_numpy(rng.standard_normal((1, text_dim)).astype(np.float32)), dim=-1)
-    return StepInputs(rgb, ids, GOAL, text)
+    depth = rng.uniform(0.5, 5.0, (cam.height_px, cam.width_px)).astype(np.float32)
+    return StepInputs(rgb, ids, GOAL, text, depth)
 
 
 def _segmenter(seg: str):
@@ -83,14 +85,15 @@ def _onnx_section(step: StepModel, repeats: int) -> dict:
     """Export the policy's step graph, check it against PyTorch and time it in onnxruntime."""
     import onnxruntime as ort
 
-    from ovnav.policy.export import INPUTS, check_onnx, example_inputs, export_onnx
+    from ovnav.policy.export import check_onnx, example_inputs, export_onnx, input_names
 
     policy = step.policy.to("cpu").float()
     with tempfile.TemporaryDirectory() as tmp:
         path = export_onnx(policy, Path(tmp) / "step.onnx")
         diff = check_onnx(policy, path, n_envs=1)
         session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
-        feeds = dict(zip(INPUTS, (x.numpy() for x in example_inputs(policy, 1, steps_done=policy.cfg.context))))
+        inputs = example_inputs(policy, 1, steps_done=policy.cfg.context)
+        feeds = dict(zip(input_names(policy), (x.numpy() for x in inputs)))
         stats, _ = measure(lambda: session.run(None, feeds), repeats=repeats, warmup=5)
     step.policy.to(step.device)
     return {"graph": "OVSegDT.step (token window cache), batch 1", "max_abs_diff": diff, "latency": stats.as_dict(),
@@ -114,13 +117,14 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
     mask = step.mask_tensor(goal_mask)
     features = step.image_features(x)
     mask_feature = step.mask_feature(mask)
-    token = step.token(features, text, mask_feature)
+    goal_depth = step.goal_depth(x, goal_mask)
+    token = step.token(features, text, mask_feature, goal_depth)
     hidden = torch.zeros(1, policy.cfg.d_model, device=req.device)
     components = {
         "segmenter": (lambda: step.goal_mask(x), getattr(step.segmenter, "network", None)),
         "image_encoder": (lambda: step.image_features(x), encoder.network),
         "mask_encoder": (lambda: step.mask_feature(step.mask_tensor(goal_mask)), policy.goal_mask_encoder),
-        "fusion": (lambda: step.token(features, text, mask_feature), policy.fusion),
+        "fusion": (lambda: step.token(features, text, mask_feature, goal_depth), policy.fusion),
         "transformer": (lambda: step.transformer(token), policy.transformer),
         "heads": (lambda: step.heads(hidden), None),
     }

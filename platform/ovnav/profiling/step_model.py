@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from ovnav.errors import UserError
+from ovnav.policy.goal_depth import goal_depth_features, goal_depth_m
 from ovnav.policy.inference import CACHE_MODES
 from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder, encoder_spec
 from ovnav.policy.model import OVSegDT, build_policy
@@ -34,6 +35,8 @@ class StepInputs:
     goal_text: str
     text_embedding: torch.Tensor
     """(1, Dt) float32."""
+    depth_m: np.ndarray | None = None
+    """(H, W) float32 metres (what a policy with the goal-depth input reads under the goal mask)."""
 
 
 def load_policy(policy: str) -> tuple[OVSegDT, str]:
@@ -104,6 +107,14 @@ class StepModel:
         size = self.policy.cfg.mask_px
         return torch.nn.functional.interpolate(t, size=(size, size), mode="nearest")[:, 0]
 
+    def goal_depth(self, x: StepInputs, mask: np.ndarray) -> torch.Tensor | None:
+        """(1,) goal distance in metres under the (H, W) goal mask, or None for a policy without that input."""
+        if not self.policy.cfg.goal_depth_input:
+            return None
+        if x.depth_m is None:
+            raise UserError("this policy takes the goal depth; give StepInputs.depth_m")
+        return torch.from_numpy(goal_depth_m(x.depth_m, mask)).to(self.device)
+
     @torch.no_grad()
     def image_features(self, x: StepInputs) -> torch.Tensor:
         with self._autocast():
@@ -115,11 +126,16 @@ class StepModel:
             return self.policy.goal_mask_encoder(mask)
 
     @torch.no_grad()
-    def token(self, features: torch.Tensor, text: torch.Tensor, mask_feature: torch.Tensor) -> torch.Tensor:
+    def token(self, features: torch.Tensor, text: torch.Tensor, mask_feature: torch.Tensor,
+              goal_depth: torch.Tensor | None = None) -> torch.Tensor:
+        """The fused step token (1, C); ``goal_depth`` from ``goal_depth`` for a policy with that input."""
         p = self.policy
         prev = torch.zeros(1, dtype=torch.long, device=self.device)
         with self._autocast():
-            return p.fusion(torch.cat([features, text, p.prev_action_embedding(prev), mask_feature.float()], dim=-1))
+            token = p.fusion(torch.cat([features, text, p.prev_action_embedding(prev), mask_feature.float()], dim=-1))
+            if p.goal_depth_embedding is not None:
+                token = token + p.goal_depth_embedding(goal_depth_features(goal_depth))
+            return token
 
     @torch.no_grad()
     def transformer(self, token: torch.Tensor) -> torch.Tensor:
@@ -144,9 +160,12 @@ class StepModel:
 
     def step(self, x: StepInputs) -> int:
         """The whole step: frame and goal in, action out."""
-        mask = self.mask_tensor(self.goal_mask(x))
+        goal_mask = self.goal_mask(x)
+        mask = self.mask_tensor(goal_mask)
         features = self.image_features(x)
-        logits = self.transformer(self.token(features, x.text_embedding.to(self.device), self.mask_feature(mask)))
+        token = self.token(features, x.text_embedding.to(self.device), self.mask_feature(mask),
+                           self.goal_depth(x, goal_mask))
+        logits = self.transformer(token)
         self.step_index += 1
         if self.step_index == self.policy.cfg.max_positions:
             self.step_index = 0

@@ -1,0 +1,154 @@
+"""The goal-depth input (``PolicyConfig.goal_depth_input``): the goal's distance from the depth image under the
+mask, its step features, a trained network given the input without changing what it computes, the
+navigator refusing observations without depth, the ONNX graph with the extra input, and ``platform run``
+giving such a policy the depth it needs."""
+
+import dataclasses
+
+import numpy as np
+import onnx
+import pytest
+import torch
+
+from ovnav.cli import main
+from ovnav.errors import UserError
+from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.generate import GenerateConfig, generate
+from ovnav.policy.checkpoint import read_config, save_checkpoint
+from ovnav.policy.config import config_from_dict, preset
+from ovnav.policy.export import INPUTS, check_onnx, export_onnx
+from ovnav.policy.goal_depth import FEATURES, goal_depth_features, goal_depth_m
+from ovnav.policy.model import OVSegDT, build_policy, with_bump_input, with_goal_depth_input
+from ovnav.policy.navigator import NavigationPolicy
+
+
+def test_goal_depth_is_the_near_percentile_of_valid_depths_under_the_mask():
+    depth = np.full((4, 5), 3.0, np.float32)
+    depth[0] = [0.8, 1.0, 1.2, 1.4, np.nan]
+    depth[1, 0], depth[1, 1] = np.inf, 0.0  # no depth: left out
+    mask = np.zeros((4, 5), np.uint8)
+    mask[:2] = 1
+    # valid depths under the mask: 0.8, 1.0, 1.2, 1.4, 3.0, 3.0, 3.0; their 10th percentile (linear) is 0.92
+    assert goal_depth_m(depth, mask)[0] == pytest.approx(0.92)
+    batch = goal_depth_m(np.stack([depth, depth]), np.stack([mask, np.zeros_like(mask)]))
+    assert batch.shape == (2,) and batch[0] == pytest.approx(0.92) and np.isnan(batch[1])
+    only_invalid = np.zeros_like(mask)
+    only_invalid[0, 4] = only_invalid[1, 0] = 1
+    assert np.isnan(goal_depth_m(depth, only_invalid)[0])
+    with pytest.raises(UserError, match=r"\(4, 5\) but the goal mask \(2, 5\)"):
+        goal_depth_m(depth, mask[:2])
+
+
+def test_goal_depth_features_are_a_flag_and_one_step_per_threshold():
+    features = goal_depth_features(torch.tensor([0.6, 1.0, 4.5, float("nan")]))
+    assert features.shape == (4, FEATURES)
+    assert features.tolist() == [
+        [1, 0, 1, 1, 1, 1, 1, 1, 1],  # 0.6 m: nearer than every threshold from 0.75 m
+        [1, 0, 0, 0, 1, 1, 1, 1, 1],  # 1.0 m is not nearer than 1.0 m
+        [1, 0, 0, 0, 0, 0, 0, 0, 0],
+        [0, 0, 0, 0, 0, 0, 0, 0, 0],  # not seen
+    ]
+
+
+def _chunk(cfg, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    b, t = 2, 6
+    return dict(image_features=torch.randn(b, t, cfg.image_dim, generator=g),
+                text=torch.randn(b, cfg.text_dim, generator=g),
+                prev_action=torch.randint(0, 5, (b, t), generator=g),
+                goal_mask=(torch.rand(b, t, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),
+                positions=torch.arange(t).expand(b, -1))
+
+
+def test_with_goal_depth_input_starts_as_the_same_function():
+    torch.manual_seed(0)
+    model = with_bump_input(build_policy("tiny")).eval()
+    deep = with_goal_depth_input(model).eval()
+    assert deep.cfg == dataclasses.replace(model.cfg, goal_depth_input=True)
+    assert config_from_dict(deep.cfg.to_dict()) == deep.cfg
+    x = _chunk(model.cfg)
+    near, far = torch.full((2, 6), 0.6), torch.full((2, 6), float("nan"))
+    with torch.no_grad():
+        reference = model(**x, with_seg=False).logits
+        for depth in (near, far):
+            torch.testing.assert_close(deep(**x, with_seg=False, goal_depth_m=depth).logits, reference, rtol=0, atol=0)
+        deep.goal_depth_embedding.weight[:, 2] += 1.0  # training can now tell "nearer than 0.75 m" apart
+        assert not torch.equal(deep(**x, with_seg=False, goal_depth_m=near).logits,
+                               deep(**x, with_seg=False, goal_depth_m=far).logits)
+    with pytest.raises(UserError, match="pass goal_depth_m"):
+        deep(**x)
+    with pytest.raises(UserError, match="no goal-depth input"):
+        model(**x, goal_depth_m=near)
+    with pytest.raises(UserError, match="already takes the goal-depth input"):
+        with_goal_depth_input(deep)
+
+
+def test_train_init_with_goal_depth_input(tmp_path):
+    torch.manual_seed(0)
+    path = save_checkpoint(tmp_path / "ckpt", with_bump_input(build_policy("tiny")), steps=0)
+    settings = {"policy": None, "init": str(path), "goal_depth_input": True}
+    config = policy_config_of(settings)
+    assert config.goal_depth_input and config.bump_input
+    network = init_network(settings)
+    assert network.cfg == config and not network.goal_depth_embedding.weight.any()
+    assert policy_config_of({"policy": "tiny", "goal_depth_input": True}).goal_depth_input
+
+    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
+    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
+    assert main(["train", "--algo", "dagger", "--init", str(path), "--goal-depth-input", "--goal-depth-lr-scale", "30",
+                 "--episodes", str(episodes), "--steps", "8", "--envs", "1", "--rollout-steps", "4", "--in-process",
+                 "--image-size", "64x112", "--no-progress", "--out", str(tmp_path / "run")]) == 0
+    assert read_config(tmp_path / "run" / "policy") == config
+
+
+def _deep_policy_dir(tmp_path, weight: float = 0.0):
+    torch.manual_seed(0)
+    model = with_goal_depth_input(build_policy("tiny"))
+    with torch.no_grad():
+        model.goal_depth_embedding.weight.fill_(weight)
+    return save_checkpoint(tmp_path / "deep", model, steps=0, data="random init")
+
+
+def test_navigator_reads_the_goal_depth_and_refuses_observations_without_it(tmp_path):
+    policy = NavigationPolicy(_deep_policy_dir(tmp_path, weight=0.5))
+    mask = np.zeros((64, 48), np.uint8)
+    mask[20:40, 10:30] = 1
+    obs = {"rgb": np.zeros((64, 48, 3), np.uint8), "goal_mask": mask, "prev_action": 0,
+           "goal_embedding": np.zeros(policy.config.text_dim, np.float32)}
+    probs = []
+    for distance_m in (0.6, 3.5):
+        policy.reset()
+        probs.append(policy.decide({**obs, "depth_m": np.full((64, 48), distance_m, np.float32)})[1])
+    assert not np.allclose(probs[0], probs[1])
+    policy.reset()
+    with pytest.raises(UserError, match="'depth_m'"):
+        policy.decide(obs)
+
+
+def test_onnx_graph_takes_the_goal_depth(tmp_path):
+    torch.manual_seed(0)
+    model = OVSegDT(dataclasses.replace(preset("tiny"), context=8, mask_px=32, goal_depth_input=True)).eval()
+    path = export_onnx(model, tmp_path / "step.onnx", n_envs=1)
+    assert [i.name for i in onnx.load(str(path)).graph.input] == [*INPUTS, "goal_depth_m"]
+    assert check_onnx(model, path, n_envs=3, steps=12) <= 1e-4
+
+
+def test_run_gives_a_depth_policy_the_depth_image(tmp_path, capsys):
+    policy_dir = _deep_policy_dir(tmp_path, weight=0.5)
+    assert read_config(policy_dir).goal_depth_input
+    assert main(["run", "--backend", "sim", "--scene", "studio", "--policy", str(policy_dir), "--goal", "bed",
+                 "--max-steps", "3", "--topdown", str(tmp_path / "t.png"), "--record", str(tmp_path / "r.mcap"),
+                 "--quiet", "--json"]) == 0
+    capsys.readouterr()
+    # the recording kept the depth, so the same policy replays it
+    assert main(["run", "--backend", "replay", "--log", str(tmp_path / "r.mcap"), "--policy", str(policy_dir),
+                 "--topdown", str(tmp_path / "replay.png"), "--quiet", "--json"]) == 0
+    capsys.readouterr()
+    assert main(["run", "--backend", "sim", "--scene", "studio", "--policy", "random", "--goal", "bed",
+                 "--max-steps", "2", "--topdown", str(tmp_path / "t2.png"), "--record", str(tmp_path / "plain.mcap"),
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["run", "--backend", "replay", "--log", str(tmp_path / "plain.mcap"), "--policy", str(policy_dir),
+                 "--topdown", str(tmp_path / "replay2.png"), "--quiet"]) == 2
+    assert "gives no depth image" in capsys.readouterr().err
