@@ -34,8 +34,8 @@ def test_every_variant_per_seed_with_t_tests(files):
     assert list(results["per_seed"]) == ["uncalibrated", "calibrated", "fine-tuned", "fine-tuned+lighting"]
     for seeds in results["per_seed"].values():
         assert len(seeds) == 2
-        for s in seeds:  # a rate is NaN when its denominator is empty (e.g. no frame showed the goal)
-            assert all(math.isnan(s[k]) or 0.0 <= s[k] <= 1.0 for k in ("sr", "fpr", "fnr"))
+        for s in seeds:  # a rate is undefined (null) when its denominator is empty (e.g. no frame showed the goal)
+            assert all(s[k] is None or 0.0 <= s[k] <= 1.0 for k in ("sr", "fpr", "fnr"))
     assert {r["pair"] for r in results["t_tests"]} == {
         "calibrated>uncalibrated", "fine-tuned>calibrated", "fine-tuned+lighting>fine-tuned"}
     for name in ("ft-s0", "ft-s1", "ft-lighting-s0", "ft-lighting-s1"):
@@ -64,6 +64,7 @@ def test_a_rerun_reuses_matching_evaluations_and_redoes_changed_ones(files):
     assert main([*argv, "--max-steps", "4"]) == 0
     srs = [s[0]["sr"] for s in json.loads((out / "results.json").read_text())["per_seed"].values()]
     assert 0.123 in srs
+    assert "NaN" not in (out / "results.json").read_text() and "NaN" not in records[0].read_text()  # strict JSON
     assert main([*argv, "--max-steps", "3", "--workers", "2"]) == 0  # changed settings: evaluated again
     redone = json.loads(records[0].read_text())
     assert redone["settings"]["max_steps"] == 3 and redone["scores"]["sr"] != 0.123

@@ -15,14 +15,13 @@ last eval file. The baselines' switch points scale with --steps as in the paper 
 """
 
 import argparse
-import json
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from ovnav.console import emit
+from ovnav.console import emit, to_json
 from ovnav.errors import UserError
 from ovnav.learning.config import ALGOS, HelpFormatter
 
@@ -208,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
     results = {"splits": splits, "per_seed": per_seed, "t_tests": t_tests(per_seed, args.pairs, splits),
                "ablation": {m: v for m, v in ablation.items() if v}, "ablation_split": splits[-1],
                "steps": args.steps, "envs": args.envs, "seeds": args.seeds, "config": args.config}
-    (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    (args.out / "results.json").write_text(to_json(results) + "\n", encoding="utf-8")
     write_table(results, args.out / "table.md")
     emit(results, args.json, (args.out / "table.md").read_text(encoding="utf-8"))
     return 0

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ovnav.atomic_io import write_text_atomic
-from ovnav.console import emit
+from ovnav.console import emit, to_json
 from ovnav.errors import UserError
 
 VARIANTS = ("uncalibrated", "calibrated", "fine-tuned", "fine-tuned+lighting")
@@ -103,12 +103,11 @@ def evaluate_variant(args: argparse.Namespace, variant: str, policy: Path, seed:
     record = args.out / "scores" / f"{variant}-s{seed}.json"
     if record.exists():
         saved = json.loads(record.read_text(encoding="utf-8"))
-        if saved["settings"] == settings:
-            return saved["scores"]
+        if saved["settings"] == settings:  # an undefined rate is stored as null and read back as NaN
+            return {key: float("nan") if value is None else value for key, value in saved["scores"].items()}
     scores, episodes = _evaluate(args, policy, seed, thresholds, lighting_seed)
     record.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(record, json.dumps({"settings": settings, "scores": scores, "episodes": episodes},
-                                         indent=2) + "\n")
+    write_text_atomic(record, to_json({"settings": settings, "scores": scores, "episodes": episodes}) + "\n")
     return scores
 
 
@@ -204,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
                "eval_n": args.eval_n, "seeds": args.seeds, "finetune_steps": args.finetune_steps,
                "finetune_lr": args.finetune_lr, "finetune_algo": args.finetune_algo, "per_seed": per_seed,
                "t_tests": t_tests(per_seed)}
-    write_text_atomic(args.out / "results.json", json.dumps(results, indent=2) + "\n")
+    write_text_atomic(args.out / "results.json", to_json(results) + "\n")
     write_table(results, args.out / "table.md")
     emit(results, args.json, (args.out / "table.md").read_text(encoding="utf-8"))
     return 0
