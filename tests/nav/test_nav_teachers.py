@@ -11,7 +11,7 @@ from ovnav.nav.env import EnvConfig, ObjectNavEnv
 from ovnav.nav.frontier import visible_cells
 import pytest
 
-from ovnav.nav.teachers import TOLERANT_FORWARD_DEG, greedy_step, wrap_rad
+from ovnav.nav.teachers import FORWARD_TOLERANT_DEG, TOLERANT_FORWARD_DEG, greedy_step, wrap_rad
 from ovnav.sim.actions import Action
 
 
@@ -30,7 +30,8 @@ def test_visible_cells_respect_fov_range_and_walls():
     assert far.max() <= 1.5 + 0.05
 
 
-@pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted", "expert-view-stop"])
+@pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted", "expert-view-stop",
+                                     "expert-forward"])
 def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
@@ -78,7 +79,7 @@ def test_greedy_step_turns_the_short_way(start_state):
     assert greedy_step(state.planning_field, state.grid, (x, y, wrap_rad(heading - 1.2))) == Action.TURN_LEFT
 
 
-def test_forward_tolerance_drives_on_30_deg_off_the_best_heading(start_state):
+def test_forward_tolerance_drives_on_up_to_the_tolerance_off_the_best_heading(start_state):
     x, y = 1.4, 0.0  # the middle of the east room: every heading is clear for a move
     field, grid = start_state.planning_field, start_state.grid
     headings = np.radians(np.arange(0.0, 360.0, 5.0))
@@ -92,6 +93,10 @@ def test_forward_tolerance_drives_on_30_deg_off_the_best_heading(start_state):
     for off_deg, turn in ((60.0, Action.TURN_RIGHT), (-60.0, Action.TURN_LEFT)):
         pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
         assert greedy_step(field, grid, pose, forward_tolerance_deg=TOLERANT_FORWARD_DEG) == turn
+        assert greedy_step(field, grid, pose, forward_tolerance_deg=FORWARD_TOLERANT_DEG) == Action.MOVE_FORWARD
+    for off_deg, turn in ((90.0, Action.TURN_RIGHT), (-90.0, Action.TURN_LEFT)):
+        pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
+        assert greedy_step(field, grid, pose, forward_tolerance_deg=FORWARD_TOLERANT_DEG) == turn
 
 
 def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(start_state):

@@ -21,6 +21,7 @@ from scipy import ndimage
 from ovnav.nav.geodesic import DistanceField
 from ovnav.nav.teachers import (
     ARRIVED_M,
+    FORWARD_TOLERANT_DEG,
     SIGHTED_FRACTION,
     TOLERANT_ARRIVED_M,
     TOLERANT_FORWARD_DEG,
@@ -236,6 +237,23 @@ class SightedFrontierExplorer(TolerantFrontierExplorer):
     def _may_head_for_goal(self, state: PrivilegedState) -> bool:
         self.sighted = self.sighted or state.goal_view_fraction >= SIGHTED_FRACTION
         return self.sighted
+
+
+class ForwardSightedExplorer(SightedFrontierExplorer):
+    """The sighted explorer that also drives on along headings two turn steps (``FORWARD_TOLERANT_DEG``, 60 deg)
+    off the best one, as long as the move still makes progress.
+
+    The students of the sighted one turn in about 80 % of their steps, in spins of a full circle and
+    more, where the teacher itself turns in about half of its own (4 dev_unseen episodes: 211 FORWARD
+    of 428 labels). In open space five headings of twelve now say FORWARD instead of three, so a
+    student that cannot infer the frontier target hears FORWARD more often wherever forward helps.
+    """
+
+    name = "expert-forward"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=FORWARD_TOLERANT_DEG, arrived_m=TOLERANT_ARRIVED_M)):
+        super().__init__(seed, config)
 
 
 class ViewStopFrontierExplorer(SightedFrontierExplorer):

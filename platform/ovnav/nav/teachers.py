@@ -37,6 +37,8 @@ HEADING_KEEP_M = 0.01
 """Keep the current heading when its move ends at most this much higher than the best heading's."""
 TOLERANT_FORWARD_DEG = float(TURN_STEP_DEG)
 """The ``expert-tolerant`` teacher's forward tolerance: one turn step off the best heading still drives on."""
+FORWARD_TOLERANT_DEG = 2.0 * TURN_STEP_DEG
+"""The ``expert-forward`` teacher's forward tolerance: two turn steps off the best heading still drive on."""
 SURE_SUCCESS_M = SUCCESS_RADIUS_M - 0.05
 """A STOP this close to a viewpoint succeeds with 5 cm to spare."""
 TOLERANT_ARRIVED_M = SURE_SUCCESS_M
@@ -273,6 +275,7 @@ TEACHERS: dict[str, str] = {
     "expert-tolerant": "ovnav.nav.frontier:TolerantFrontierExplorer",
     "expert-sighted": "ovnav.nav.frontier:SightedFrontierExplorer",
     "expert-view-stop": "ovnav.nav.frontier:ViewStopFrontierExplorer",
+    "expert-forward": "ovnav.nav.frontier:ForwardSightedExplorer",
     "shortest-path": "ovnav.nav.teachers:ShortestPathTeacher",
     "random": "ovnav.nav.teachers:RandomTeacher",
 }
