@@ -15,6 +15,7 @@ from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
 from ovnav.nav import episodes as episode_io
 from ovnav.nav.generate import GenerateConfig, generate
+from ovnav.paths import REPO_ROOT
 from ovnav.policy.checkpoint import read_config, save_checkpoint
 from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.export import INPUTS, check_onnx, export_onnx
@@ -152,3 +153,7 @@ def test_run_gives_a_depth_policy_the_depth_image(tmp_path, capsys):
     assert main(["run", "--backend", "replay", "--log", str(tmp_path / "plain.mcap"), "--policy", str(policy_dir),
                  "--topdown", str(tmp_path / "replay2.png"), "--quiet"]) == 2
     assert "gives no depth image" in capsys.readouterr().err
+    # the shipped robot config retrieves no depth: refused before anything connects, with the fix
+    assert main(["run", "--backend", "real", "--robot-config", str(REPO_ROOT / "robots/create3/robot.toml"), "--policy",
+                 str(policy_dir), "--goal", "bed", "--quiet"]) == 2
+    assert "depth = true under [zedx]" in capsys.readouterr().err

@@ -53,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
-DEPTH_ADVICE = {"real": "set zedx: depth: true in the --robot-config file",
+DEPTH_ADVICE = {"real": "set depth = true under [zedx] in the --robot-config file",
                 "replay": "record with a policy or robot config that retrieves depth"}
 
 

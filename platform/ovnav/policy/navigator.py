@@ -79,7 +79,8 @@ class NavigationPolicy:
         if self.config.goal_depth_input:
             if obs.get("depth_m") is None:
                 raise UserError("this policy takes the goal depth, but the observation has no 'depth_m'; give the "
-                                "depth image in metres at the goal mask's size (on the robot: zedx depth: true)")
+                                "depth image in metres at the goal mask's size (on the robot: depth = true under "
+                                "[zedx])")
             depth = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))
         logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth)
         action = choose_action(logits[0], self.temperature, self._generator)
