@@ -107,12 +107,21 @@ def _read_json(file: Path) -> dict:
     return data
 
 
+def _check_directory(path: Path) -> None:
+    """A UserError unless ``path`` is a directory holding every checkpoint file."""
+    if not path.is_dir():
+        raise UserError(f"no policy checkpoint at {path}: expected a directory holding "
+                        f"{WEIGHTS_FILE}, {CONFIG_FILE} and {METADATA_FILE} (see policies/README.md)")
+    missing = [name for name in (WEIGHTS_FILE, CONFIG_FILE, METADATA_FILE) if not (path / name).is_file()]
+    if missing:
+        raise UserError(f"policy checkpoint {path} lacks {', '.join(missing)}; save it again with save_checkpoint")
+
+
 def read_config(path: str | Path) -> PolicyConfig:
-    """The network config of the checkpoint directory ``path`` alone (no weights read)."""
-    file = Path(path) / CONFIG_FILE
-    if not file.is_file():
-        raise UserError(f"policy checkpoint {path} lacks {CONFIG_FILE}; save it again with save_checkpoint")
-    return config_from_dict(_read_json(file), source=str(file))
+    """The network config of the checkpoint directory ``path`` alone (the weights are not read)."""
+    path = Path(path)
+    _check_directory(path)
+    return config_from_dict(_read_json(path / CONFIG_FILE), source=str(path / CONFIG_FILE))
 
 
 def load_checkpoint(path: str | Path, device: torch.device | str = "cpu") -> Checkpoint:
@@ -121,12 +130,7 @@ def load_checkpoint(path: str | Path, device: torch.device | str = "cpu") -> Che
     from safetensors.torch import load_file
 
     path = Path(path)
-    if not path.is_dir():
-        raise UserError(f"no policy checkpoint at {path}: expected a directory holding "
-                        f"{WEIGHTS_FILE}, {CONFIG_FILE} and {METADATA_FILE} (see policies/README.md)")
-    missing = [name for name in (WEIGHTS_FILE, CONFIG_FILE, METADATA_FILE) if not (path / name).is_file()]
-    if missing:
-        raise UserError(f"policy checkpoint {path} lacks {', '.join(missing)}; save it again with save_checkpoint")
+    _check_directory(path)
     metadata = _read_json(path / METADATA_FILE)
     if metadata.get("format_version") != FORMAT_VERSION:
         raise UserError(f"{path / METADATA_FILE}: format_version {metadata.get('format_version')!r} is not "
