@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from policy_chunks import random_chunk
 from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
@@ -32,22 +33,12 @@ def test_step_token_values():
     assert config_from_dict(bump.to_dict()) == bump
 
 
-def _chunk(cfg, seed=0):
-    g = torch.Generator().manual_seed(seed)
-    b, t = 2, 6
-    return dict(image_features=torch.randn(b, t, cfg.image_dim, generator=g),
-                text=torch.randn(b, cfg.text_dim, generator=g),
-                prev_action=torch.randint(0, 5, (b, t), generator=g),
-                goal_mask=(torch.rand(b, t, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),
-                positions=torch.arange(t).expand(b, -1))
-
-
 def test_with_bump_input_starts_as_the_same_function():
     torch.manual_seed(0)
     model = build_policy("tiny").eval()
     bumped = with_bump_input(model).eval()
     assert bumped.cfg.bump_input and bumped.prev_action_embedding.weight.shape[0] == 14
-    x = _chunk(model.cfg)
+    x = random_chunk(model.cfg)
     with torch.no_grad():
         reference = model(**x, with_seg=False).logits
         for flags in (torch.zeros_like(x["prev_action"]), torch.ones_like(x["prev_action"])):

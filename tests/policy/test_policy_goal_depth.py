@@ -10,6 +10,7 @@ import onnx
 import pytest
 import torch
 
+from policy_chunks import random_chunk
 from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
@@ -52,23 +53,13 @@ def test_goal_depth_features_are_a_flag_and_one_step_per_threshold():
     ]
 
 
-def _chunk(cfg, seed=0):
-    g = torch.Generator().manual_seed(seed)
-    b, t = 2, 6
-    return dict(image_features=torch.randn(b, t, cfg.image_dim, generator=g),
-                text=torch.randn(b, cfg.text_dim, generator=g),
-                prev_action=torch.randint(0, 5, (b, t), generator=g),
-                goal_mask=(torch.rand(b, t, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),
-                positions=torch.arange(t).expand(b, -1))
-
-
 def test_with_goal_depth_input_starts_as_the_same_function():
     torch.manual_seed(0)
     model = with_bump_input(build_policy("tiny")).eval()
     deep = with_goal_depth_input(model).eval()
     assert deep.cfg == dataclasses.replace(model.cfg, goal_depth_input=True)
     assert config_from_dict(deep.cfg.to_dict()) == deep.cfg
-    x = _chunk(model.cfg)
+    x = random_chunk(model.cfg)
     near, far = torch.full((2, 6), 0.6), torch.full((2, 6), float("nan"))
     with torch.no_grad():
         reference = model(**x, with_seg=False).logits
