@@ -70,7 +70,7 @@ def param_groups(network: torch.nn.Module, lr_scales: dict[str, float]) -> list[
     for name, p in trainable:
         index = next((i + 1 for i, (module, _) in enumerate(scaled) if name.startswith(module + ".")), 0)
         groups[index]["params"].append(p)
-    return [g for g in groups if g["params"] or g["lr_scale"] == 1.0]
+    return groups[:1] + [g for g in groups[1:] if g["params"]]
 
 
 class Trainer:

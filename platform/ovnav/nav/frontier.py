@@ -243,10 +243,10 @@ class ForwardSightedExplorer(SightedFrontierExplorer):
     """The sighted explorer that also drives on along headings two turn steps (``FORWARD_TOLERANT_DEG``, 60 deg)
     off the best one, as long as the move still makes progress.
 
-    The students of the sighted one turn in about 80 % of their steps, in spins of a full circle and
-    more, where the teacher itself turns in about half of its own (4 dev_unseen episodes: 211 FORWARD
-    of 428 labels). In open space five headings of twelve now say FORWARD instead of three, so a
-    student that cannot infer the frontier target hears FORWARD more often wherever forward helps.
+    The shipped student of the sighted one turns in 85 % of its steps (dev_unseen 8-17, ``--audit-teacher``),
+    in spins of a full circle and more, and the sighted one's labels for those states are turns in 83 %;
+    in its own episodes the teacher turns in about half of its steps. In open space five headings of
+    twelve now say FORWARD instead of three (22.7 % FORWARD labels in those student states, against 15.8 %).
     """
 
     name = "expert-forward"
