@@ -7,8 +7,10 @@ import pytest
 
 from ovnav.errors import UserError
 from ovnav.perception.calibration import (
-    CalibrationFrame, calibrate, choose_threshold, counts_at, load_thresholds, report, save_thresholds,
+    CalibrationFrame, calibrate, choose_threshold, counts_at, default_thresholds_path, load_thresholds, report,
+    save_thresholds,
 )
+from ovnav.perception.segmenter import segmenter_dir
 
 SHAPE = (12, 12)
 
@@ -77,3 +79,15 @@ def test_thresholds_file_round_trip_and_errors(tmp_path):
     (tmp_path / "bad.json").write_text("{not json")
     with pytest.raises(UserError, match="not valid JSON"):
         load_thresholds("embedded", tmp_path / "bad.json", default=0.4)
+
+
+def test_the_default_thresholds_file_is_the_one_beside_the_weights(tmp_path):
+    weights = tmp_path / "my_segmenter"
+    weights.mkdir()
+    (weights / "model.safetensors").write_bytes(b"")
+    assert default_thresholds_path("embedded", weights) == weights / "thresholds.json"
+    assert default_thresholds_path("yoloe", weights / "model.safetensors") == weights / "thresholds.json"
+    assert default_thresholds_path("embedded") == segmenter_dir("embedded") / "thresholds.json"
+    assert load_thresholds("embedded", None, default=0.3, weights=weights).per_category == {}
+    save_thresholds(weights / "thresholds.json", "embedded", 0.3, {"sofa": 0.45}, {"frames": 8})
+    assert load_thresholds("embedded", None, default=0.3, weights=weights).of("sofa") == 0.45

@@ -12,8 +12,9 @@ one absent goal. Use a split you will not evaluate on (``train``, or other scene
 records what it was calibrated on. Per category the threshold on the grid 0.01, 0.05, 0.1 ...
 0.5 with the best frame accuracy (TP + TN) / frames of the appendix H.2 outcomes is kept (ties: the
 value nearest the segmenter's default; categories with fewer than ``--min-frames`` frames keep the
-default). Writes ``thresholds.json`` beside the segmenter (``--out`` elsewhere) and prints the
-before / after H.2 metrics.
+default). Writes ``thresholds.json`` beside the segmenter's weights (the shipped ones, or
+``--segmenter-weights``; ``--out`` elsewhere), where ``build_segmenter`` finds it for those weights,
+and prints the before / after H.2 metrics.
 """
 
 import argparse
@@ -49,7 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="apply the H.1 lighting augmentation to the views (seeded)")
     parser.add_argument("--min-frames", type=int, default=5, help="fewer frames than this keep the default")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=None, help="thresholds JSON (default: beside the segmenter)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="thresholds JSON (default: beside the segmenter's weights)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -164,7 +166,7 @@ def run(args: argparse.Namespace) -> int:
     frames = collect_frames(segmenter, views, lighting)
     thresholds = calibrate(frames, default, THRESHOLD_GRID, segmenter.mask_at, args.min_frames)
     result = report(frames, thresholds, default, segmenter.mask_at)
-    out = args.out or default_thresholds_path(args.segmenter)
+    out = args.out or default_thresholds_path(args.segmenter, args.segmenter_weights)
     calibration = {**source, "camera": args.camera, "image_size_px": [camera.width_px, camera.height_px],
                    "lighting_seed": args.lighting_seed, "frames": len(frames),
                    "before": result["before"], "after": result["after"]}

@@ -112,10 +112,14 @@ def report(
     return {"before": before.summary(), "after": after.summary(), "per_category": per_category}
 
 
-def default_thresholds_path(segmenter: str) -> Path:
+def default_thresholds_path(segmenter: str, weights: str | Path | None = None) -> Path:
+    """``thresholds.json`` beside the weights: ``weights`` (a folder, or a file's folder), else the shipped ones'."""
     from ovnav.perception.segmenter import segmenter_dir
 
-    return segmenter_dir(segmenter) / "thresholds.json"
+    if weights is None:
+        return segmenter_dir(segmenter) / "thresholds.json"
+    weights = Path(weights)
+    return (weights if weights.is_dir() else weights.parent) / "thresholds.json"
 
 
 def save_thresholds(
@@ -137,15 +141,16 @@ UNCALIBRATED = "none"
 """The thresholds 'path' that means: no per-category calibration (``--segmenter-thresholds none``)."""
 
 
-def load_thresholds(segmenter: str, path: str | Path | None, default: float):
-    """The ``Thresholds`` of ``path`` (or the segmenter's default file when it exists; else uncalibrated).
-    ``path`` ``"none"`` asks for the uncalibrated segmenter (``default`` for every category)."""
+def load_thresholds(segmenter: str, path: str | Path | None, default: float, weights: str | Path | None = None):
+    """The ``Thresholds`` of ``path`` (or the file beside the weights when it exists, see
+    ``default_thresholds_path``; else uncalibrated). ``path`` ``"none"`` asks for the uncalibrated
+    segmenter (``default`` for every category)."""
     from ovnav.perception.segmenter import Thresholds
 
     if path is not None and str(path).lower() == UNCALIBRATED:
         return Thresholds(default, {})
     if path is None:
-        path = default_thresholds_path(segmenter)
+        path = default_thresholds_path(segmenter, weights)
         if not path.is_file():
             return Thresholds(default, {})
     path = Path(path)

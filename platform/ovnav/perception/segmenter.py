@@ -141,7 +141,7 @@ def build_segmenter(
     """The backend called ``name`` (``gt``, ``yoloe`` or ``embedded``).
 
     ``vocabulary_names`` is the split's vocabulary (default: all 48 categories); ``thresholds_path``
-    a calibration JSON (default: ``thresholds.json`` beside the segmenter when it exists, else
+    a calibration JSON (default: ``thresholds.json`` beside the weights when it exists, else
     uncalibrated); ``weights`` overrides the backend's weights file or folder.
     """
     if name not in SEGMENTERS:
@@ -151,5 +151,5 @@ def build_segmenter(
     from ovnav.perception.calibration import load_thresholds
 
     names = tuple(vocabulary.normalise(n) for n in vocabulary_names) if vocabulary_names else default_vocabulary()
-    thresholds = load_thresholds(name, thresholds_path, default=backend.DEFAULT_THRESHOLD)
+    thresholds = load_thresholds(name, thresholds_path, default=backend.DEFAULT_THRESHOLD, weights=weights)
     return backend(vocabulary_names=names, thresholds=thresholds, weights=weights)
