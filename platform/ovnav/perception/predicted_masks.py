@@ -167,8 +167,8 @@ def add_segmenter_arguments(parser) -> None:
                         help="goal masks from this segmenter (embedded, yoloe) instead of the simulator's")
     parser.add_argument("--segmenter-weights", type=Path, default=None, help="the segmenter's weights file or folder")
     parser.add_argument("--segmenter-thresholds", type=Path, default=None,
-                        help="calibrated thresholds JSON (default: thresholds.json beside the segmenter, if any; "
-                             "'none': uncalibrated)")
+                        help="calibrated thresholds JSON (default: thresholds.json beside the segmenter's "
+                             "weights, if any; 'none': uncalibrated)")
     parser.add_argument("--lighting-seed", type=int, default=None,
                         help="apply the appendix H.1 random lighting augmentation to rgb (seeded)")
     parser.add_argument("--segmenter-image-size", default=None, metavar="WxH",
