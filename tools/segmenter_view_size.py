@@ -5,9 +5,9 @@
 
 The views are those of ``platform calibrate --episodes`` (per episode: 12 headings at the start and
 two goal viewpoints), rendered once at the camera profile's own size and once at ``--image-size``.
-The segmenter (shipped thresholds) runs on each; the full-size mask is resized to ``--image-size``
-(a pixel on when at least half of its area is), and both are scored against the GT mask of the
-``--image-size`` render with the appendix H.2 metrics.
+The segmenter (its calibrated thresholds; ``--segmenter-weights`` for other weights) runs on each;
+the full-size mask is resized to ``--image-size`` (a pixel on when at least half of its area is),
+and both are scored against the GT mask of the ``--image-size`` render with the appendix H.2 metrics.
 """
 
 import argparse
@@ -31,9 +31,10 @@ def main() -> None:
     parser.add_argument("--image-size", default="90x160", metavar="WxH", help="the policy's frame")
     parser.add_argument("--camera", default="ovon")
     parser.add_argument("--segmenter", default="embedded")
+    parser.add_argument("--segmenter-weights", default=None, help="other weights (their thresholds.json, if any)")
     args = parser.parse_args()
 
-    segmenter = build_segmenter(args.segmenter)
+    segmenter = build_segmenter(args.segmenter, weights=args.segmenter_weights)
     episodes, _, _ = episode_io.load_with_info(args.episodes)
     full = profile(args.camera)
     small = full.with_resolution(*parse_image_size(args.image_size))
