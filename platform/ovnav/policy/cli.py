@@ -1,4 +1,4 @@
-"""Inspect, initialise and export OVSegDT policies (info, init, export, from-run).
+"""Inspect, initialise, export and average OVSegDT policies (info, init, export, from-run, average).
 
     platform policy info --config PRESET [--json]        parameters per component, total, trainable
     platform policy info --checkpoint DIR [--json]       the same plus the checkpoint's metadata
@@ -6,6 +6,8 @@
     platform policy export (--checkpoint DIR | --config PRESET) --out FILE.onnx [--n-envs N]
                                                          ONNX step graph, checked against PyTorch
     platform policy from-run RUN_DIR --out DIR           a training run's latest checkpoint as a policy
+    platform policy average DIR DIR ... [--weights W ...] --out DIR
+                                                         the weighted mean of checkpoints' weights
 """
 
 import argparse
@@ -37,6 +39,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from_run.add_argument("run_dir", help="the run directory of 'platform train' (running or stopped)")
     from_run.add_argument("--out", required=True, help="policy directory to write")
     from_run.add_argument("--json", action="store_true", help="print JSON")
+    average = sub.add_parser("average", help="the weighted mean of checkpoints of one network (a model soup)")
+    average.add_argument("checkpoints", nargs="+", help="policy checkpoint directories (the same config)")
+    average.add_argument("--weights", type=float, nargs="+", default=None,
+                         help="one non-negative weight per checkpoint (default: equal)")
+    average.add_argument("--out", required=True, help="policy directory to write")
+    average.add_argument("--json", action="store_true", help="print JSON")
 
 
 def _source(parser: argparse.ArgumentParser) -> None:
@@ -125,5 +133,17 @@ def _from_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _average(args: argparse.Namespace) -> int:
+    from ovnav.policy.checkpoint import save_checkpoint
+    from ovnav.policy.soup import average_checkpoints
+
+    model, metadata = average_checkpoints(args.checkpoints, args.weights)
+    path = save_checkpoint(args.out, model, **metadata)
+    shares = ", ".join(f"{s['weight']:.3f} x {s['path']}" for s in metadata["averaged_from"])
+    emit({"checkpoint": path, **metadata}, args.json, f"wrote {path}: {shares}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
-    return {"info": _info, "init": _init, "export": _export, "from-run": _from_run}[args.action](args)
+    return {"info": _info, "init": _init, "export": _export, "from-run": _from_run,
+            "average": _average}[args.action](args)
