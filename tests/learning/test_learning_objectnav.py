@@ -1,8 +1,9 @@
 """The trainer on the real stack: ObjectNavEnv (studio scene, expert labels) + the cpu-small OVSegDT.
 
 DAgger must lower the imitation loss -log pi(a_teacher) on the states the student visited (labelled
-by the expert), and the run must leave a loadable policy checkpoint. That the train SR of a scene
-rises takes more steps than a test may spend here: see the toy-corridor test and the training run.
+by the expert), and the run must leave a loadable policy checkpoint and its weight average. That the
+train SR of a scene rises takes more steps than a test may spend here: see the toy-corridor test and
+the training run.
 """
 
 import numpy as np
@@ -42,9 +43,11 @@ def test_dagger_on_objectnav_lowers_imitation_loss(tmp_path, episodes_file):
     env_config = env_config_for(episodes_file, "ovon", (64, 112), "expert", agent.policy_config.text_encoder)
     envs = InProcessEnvs(env_config, num_envs=1, seed=0)
     config = TrainConfig(algo="dagger", num_envs=1, rollout_steps=8, total_steps=8, ppo_epochs=6,
-                         num_minibatches=1, lr=1e-3, lr_schedule="constant", entropy_coef=0.0, checkpoint_every=2)
+                         num_minibatches=1, lr=1e-3, lr_schedule="constant", entropy_coef=0.0, checkpoint_every=2,
+                         weight_ema=0.75)
     trainer = Trainer(config, agent, envs, tmp_path, SOLO, progress=False,
                       policy_metadata={"data": str(episodes_file)})
+    initial = {k: v.clone() for k, v in agent.network.state_dict().items()}
     try:
         # the first rollout's states and labels, kept to measure the imitation loss before and after
         trainer._finished = []
@@ -72,6 +75,13 @@ def test_dagger_on_objectnav_lowers_imitation_loss(tmp_path, episodes_file):
     assert saved.metadata["steps"] == 8 and saved.metadata["algorithm"] == "dagger"
     for name, value in saved.model.state_dict().items():
         torch.testing.assert_close(value, agent.network.state_dict()[name])
+    average = load_checkpoint(tmp_path / "policy_ema")  # one update: 0.75 x the start + 0.25 x after it
+    assert average.metadata["weight_ema"] == 0.75 and average.metadata["steps"] == 8
+    moved = 0
+    for name, value in average.model.state_dict().items():
+        torch.testing.assert_close(value, 0.75 * initial[name] + 0.25 * agent.network.state_dict()[name])
+        moved += int(not torch.equal(initial[name], agent.network.state_dict()[name]))
+    assert moved > 10
 
 
 def test_fine_tuning_on_predicted_masks_keeps_gt_targets_and_a_frozen_mask_encoder(tmp_path, episodes_file):

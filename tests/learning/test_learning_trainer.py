@@ -206,3 +206,32 @@ def test_teacher_driven_steps_follow_the_beta_schedule(tmp_path):
     assert agreement[1] < 1.0 and agreement[2] < 0.8, agreement
     assert trainer.teacher_drive_prob() == 0.0
     assert read_metrics(tmp_path)["teacher_drive_prob"][:2] == [0.5, 0.0]
+
+
+def test_the_weight_average_follows_its_formula_and_resumes_exactly(tmp_path):
+    config = _config(algo="dagger", total_steps=4 * 16 * 4, weight_ema=0.5)
+    straight = _trainer(tmp_path / "a", config)
+    snapshots = [{k: v.clone() for k, v in straight.agent.network.state_dict().items()}]
+    straight.on_update = lambda info: snapshots.append(
+        {k: v.clone() for k, v in straight.agent.network.state_dict().items()})
+    straight.train()
+    assert len(snapshots) == 5
+    for key, value in straight.weight_ema.average.items():  # 1/16 w0 + 1/16 w1 + 1/8 w2 + 1/4 w3 + 1/2 w4
+        w = [s[key] for s in snapshots]
+        expected = (w[0] + w[1]) / 16 + w[2] / 8 + w[3] / 4 + w[4] / 2
+        torch.testing.assert_close(value, expected)
+    assert not torch.equal(straight.weight_ema.average["body.0.weight"], snapshots[-1]["body.0.weight"])
+
+    def die_after_two(info):
+        if info["update"] == 3:
+            raise _Killed
+
+    with pytest.raises(_Killed):
+        _trainer(tmp_path / "b", config, on_update=die_after_two).train()
+    resumed = _trainer(tmp_path / "b", config, resume=True)
+    resumed.train()
+    for key, value in straight.weight_ema.average.items():
+        torch.testing.assert_close(resumed.weight_ema.average[key], value, rtol=0, atol=0)
+    _trainer(tmp_path / "c", _config(algo="dagger", total_steps=4 * 16)).train()
+    with pytest.raises(UserError, match="no weight average to continue"):
+        _trainer(tmp_path / "c", _config(algo="dagger", total_steps=4 * 16 * 2, weight_ema=0.5), resume=True)

@@ -126,6 +126,9 @@ class TrainConfig:
 
     checkpoint_every: int = 10
     """updates between checkpoints (a kill loses at most this many)"""
+    weight_ema: float = 0.0
+    """decay per update of an exponential moving average of the network's weights, written as
+    policy_ema/ beside policy/ (ovnav.learning.weight_ema; e.g. 0.9: about the last 10 updates); 0 = off"""
 
     @property
     def steps_per_update(self) -> int:
@@ -156,6 +159,7 @@ class TrainConfig:
             (self.ppo_epochs >= 1, "ppo_epochs", "must be >= 1"),
             (1 <= self.context_length <= self.max_positions, "context_length", "must be in [1, max_positions]"),
             (self.checkpoint_every >= 1, "checkpoint_every", "must be >= 1"),
+            (0.0 <= self.weight_ema < 1.0, "weight_ema", "must be in [0, 1) (0: off)"),
             (self.total_steps >= 1, "total_steps", "must be >= 1"),
         ]
         for ok, name, how in checks:

@@ -100,8 +100,9 @@ class OVSegDTAgent:
         """The inputs' goal distances on the network's device, None for a network without that input."""
         return inputs["goal_depth_m"].to(self.device) if self.policy_config.goal_depth_input else None
 
-    def save_policy(self, out_dir: Path, metadata: dict) -> Path:
-        """The network as a policy checkpoint (``ovnav.policy.checkpoint``: safetensors + JSON).
+    def save_policy(self, out_dir: Path, metadata: dict, network: OVSegDT | None = None) -> Path:
+        """The network (or ``network``, e.g. its weight average) as a policy checkpoint
+        (``ovnav.policy.checkpoint``: safetensors + JSON).
 
         ``metadata`` needs ``env_steps``; ``data`` (what it was trained on) and the rest are stored as given.
         """
@@ -109,4 +110,4 @@ class OVSegDTAgent:
 
         extra = dict(metadata)
         steps, data = int(extra.pop("env_steps")), str(extra.pop("data", ""))
-        return save_checkpoint(out_dir, self.network, steps=steps, data=data, **extra)
+        return save_checkpoint(out_dir, network or self.network, steps=steps, data=data, **extra)

@@ -24,12 +24,14 @@ import torch
 
 from ovnav.learning import checkpoint as ckpt
 from ovnav.learning import distributed as D
+from ovnav.errors import UserError
 from ovnav.learning.config import TrainConfig
 from ovnav.learning.gae import compute_gae, discounted_returns
 from ovnav.learning.mixing import LossMixer
 from ovnav.learning.replay import DaggerReplay
 from ovnav.learning.rollout import RolloutStorage
 from ovnav.learning.run_log import EpisodeWindow, RunLogger
+from ovnav.learning.weight_ema import EMA_POLICY_DIR, WeightEMA
 from ovnav.learning.update import (
     ChunkForward,
     UpdateContext,
@@ -97,6 +99,7 @@ class Trainer:
         self.mixer = LossMixer(config)
         self.window = EpisodeWindow(config.reward_window)
         self.replay = DaggerReplay(config.dagger_replay_steps) if config.dagger_replay_steps > 0 else None
+        self.weight_ema = WeightEMA(agent.network, config.weight_ema) if config.weight_ema > 0 else None
         self.generator = torch.Generator().manual_seed(config.seed + ctx.rank)
         self.steps_per_update = ctx.world_size * n * t
         self.num_updates = math.ceil(config.total_steps / self.steps_per_update)
@@ -226,6 +229,8 @@ class Trainer:
         if self.replay is not None:
             self.replay.add_rollout(s, cfg.context_length)
             stats.update(replay_update(self.forward, self.params, self.optimizer, self.replay, cfg, self.generator))
+        if self.weight_ema is not None:
+            self.weight_ema.update(self.agent.network)
         self.agent.network.eval()
         s.after_update()
         self.timings["update_s"] += time.perf_counter() - t0
@@ -283,6 +288,7 @@ class Trainer:
             "window": self.window.state_dict(),
             "counters": {"update": self.update, "env_steps": self.env_steps, "world_size": self.ctx.world_size},
             "ranks": ranks,
+            "weight_ema": None if self.weight_ema is None else self.weight_ema.state_dict(),
         }
 
     def _replay_path(self) -> Path:
@@ -297,9 +303,13 @@ class Trainer:
         if self.ctx.is_main:
             ckpt.write_atomic(payload, self.run_dir / ckpt.CHECKPOINT_NAME)
             if final and hasattr(self.agent, "save_policy"):
-                self.agent.save_policy(self.run_dir / "policy", {
-                    **self.policy_metadata, "env_steps": payload["counters"]["env_steps"],
-                    "algorithm": self.config.algo, "updates": payload["counters"]["update"]})
+                metadata = {**self.policy_metadata, "env_steps": payload["counters"]["env_steps"],
+                            "algorithm": self.config.algo, "updates": payload["counters"]["update"]}
+                self.agent.save_policy(self.run_dir / "policy", metadata)
+                if self.weight_ema is not None:
+                    self.agent.save_policy(self.run_dir / EMA_POLICY_DIR,
+                                           {**metadata, "weight_ema": self.weight_ema.decay},
+                                           network=self.weight_ema.averaged(self.agent.network))
         D.barrier(self.ctx)
 
     def _resume(self) -> None:
@@ -309,6 +319,11 @@ class Trainer:
         self.agent.network.load_state_dict(payload["network"])
         self.optimizer.load_state_dict(payload["optimizer"])
         self.mixer.load_state_dict(payload["mixer"])
+        if self.weight_ema is not None:
+            if payload.get("weight_ema") is None:
+                raise UserError(f"{self.run_dir / ckpt.CHECKPOINT_NAME} has no weight average to continue; "
+                                "resume without --weight-ema, or start a new run")
+            self.weight_ema.load_state_dict(payload["weight_ema"])
         self.window.load_state_dict(payload["window"])
         counters = payload["counters"]
         self.update, self.env_steps = int(counters["update"]), int(counters["env_steps"])
