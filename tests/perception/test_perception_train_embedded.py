@@ -1,14 +1,17 @@
 """Training the embedded segmenter's heads: the whole-map loss, a short real run, and the saved weights."""
 
+import json
+
 import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from safetensors import safe_open
 
 from ovnav.errors import UserError
 from ovnav.paths import SCENES_DIR
 from ovnav.perception import dataset, train_embedded
-from ovnav.perception.embedded_backend import load_model
+from ovnav.perception.embedded_backend import EmbeddedSegmenter, load_model
 from ovnav.perception.embedded_model import ContextHead, EmbeddedConfig, EmbeddedSegNet
 from ovnav.perception.segmenter import build_segmenter, segmenter_dir
 from ovnav.scenes import vocabulary
@@ -81,6 +84,9 @@ def test_the_cli_ships_a_context_head_that_loads_and_segments(tmp_path):
     card = (out / "card.md").read_text()
     assert "dilated convolutions" in card and f"the baseline {segmenter_dir('embedded')}, on the same views" in card
     segmenter = build_segmenter("embedded", weights=out)
+    chosen = json.loads(safe_open(str(out / "model.safetensors"), framework="pt").metadata()["info"])["validation"]
+    assert segmenter.thresholds.default == chosen["threshold"]  # uncalibrated: the held-out choice
+    assert EmbeddedSegmenter.default_threshold(segmenter_dir("embedded")) == EmbeddedSegmenter.DEFAULT_THRESHOLD
     rgb = np.zeros((90, 160, 3), np.uint8)
     result = segmenter.segment(rgb, "sofa")
     assert result.mask.shape == (90, 160) and 0.0 <= result.confidence.min() <= result.confidence.max() <= 1.0

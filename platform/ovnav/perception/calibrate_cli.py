@@ -149,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
     if image_size_px is not None:
         camera = camera.with_resolution(*image_size_px)
     segmenter = build_segmenter(args.segmenter, weights=args.segmenter_weights)
-    default = type(segmenter).DEFAULT_THRESHOLD
+    default = type(segmenter).default_threshold(args.segmenter_weights)
     segmenter.thresholds = Thresholds(default, {})  # score every frame uncalibrated
     lighting = None if args.lighting_seed is None else LightingAugmentation(args.lighting_seed)
     if args.episodes is not None:

@@ -74,7 +74,21 @@ class EmbeddedSegmenter:
 
     name = "embedded"
     DEFAULT_THRESHOLD = 0.1
-    """Uncalibrated threshold on the (prior-corrected) per-pixel probability."""
+    """Uncalibrated threshold on the (prior-corrected) per-pixel probability, for weights that record none."""
+
+    @classmethod
+    def default_threshold(cls, weights=None) -> float:
+        """The uncalibrated threshold of ``weights``: the one chosen on held-out views when they were
+        trained (``validation.threshold`` in their metadata), else ``DEFAULT_THRESHOLD``."""
+        from safetensors import safe_open
+
+        path = weights_dir(weights)
+        path = path / WEIGHTS_FILE if path.is_dir() else path
+        if not path.is_file():
+            return cls.DEFAULT_THRESHOLD
+        with safe_open(str(path), framework="pt") as f:
+            info = json.loads((f.metadata() or {}).get("info", "{}"))
+        return float((info.get("validation") or {}).get("threshold", cls.DEFAULT_THRESHOLD))
 
     def __init__(self, vocabulary_names: tuple[str, ...], thresholds: Thresholds, weights=None,
                  encoder=None, model: EmbeddedSegNet | None = None) -> None:

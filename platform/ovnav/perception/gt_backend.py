@@ -13,6 +13,10 @@ class GtSegmenter:
     name = "gt"
     DEFAULT_THRESHOLD = 0.5
 
+    @classmethod
+    def default_threshold(cls, weights=None) -> float:
+        return cls.DEFAULT_THRESHOLD
+
     def __init__(self, vocabulary_names: tuple[str, ...], thresholds: Thresholds, weights=None) -> None:
         if weights is not None:
             raise UserError("the 'gt' segmenter has no weights; drop --segmenter-weights")

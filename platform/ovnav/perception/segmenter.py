@@ -54,6 +54,11 @@ class Segmenter(Protocol):
     name: str
     thresholds: "Thresholds"
 
+    @classmethod
+    def default_threshold(cls, weights=None) -> float:
+        """The uncalibrated threshold of the backend with ``weights`` (categories without a calibrated one)."""
+        ...
+
     def mask_at(self, confidence: np.ndarray, threshold: float) -> np.ndarray:
         """The (H, W) bool mask ``confidence`` gives at ``threshold`` (what calibration sweeps)."""
         ...
@@ -151,5 +156,5 @@ def build_segmenter(
     from ovnav.perception.calibration import load_thresholds
 
     names = tuple(vocabulary.normalise(n) for n in vocabulary_names) if vocabulary_names else default_vocabulary()
-    thresholds = load_thresholds(name, thresholds_path, default=backend.DEFAULT_THRESHOLD, weights=weights)
+    thresholds = load_thresholds(name, thresholds_path, default=backend.default_threshold(weights), weights=weights)
     return backend(vocabulary_names=names, thresholds=thresholds, weights=weights)

@@ -88,6 +88,10 @@ class YoloeSegmenter:
     DEFAULT_THRESHOLD = 0.25
     """Uncalibrated threshold: ultralytics' default confidence."""
 
+    @classmethod
+    def default_threshold(cls, weights=None) -> float:
+        return cls.DEFAULT_THRESHOLD
+
     def __init__(
         self, vocabulary_names: tuple[str, ...], thresholds: Thresholds, weights=None, model=None, encoder=None
     ) -> None:
