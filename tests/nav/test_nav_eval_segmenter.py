@@ -19,5 +19,5 @@ def test_eval_with_the_embedded_segmenter_reports_segmentation_metrics(tmp_path)
     frames = seg["tp"] + seg["tn"] + seg["fp"] + seg["fn"]
     assert frames == sum(e["steps"] + 1 for e in doc["episodes"])  # the reset observation and one per step
     assert 0.0 <= seg["fpr"] <= 1.0 and 0.0 <= seg["fnr"] <= 1.0
-    assert doc["segmenter"] == "embedded"
+    assert doc["segmenter"] == "embedded" and doc["segmenter_weights"] is None and doc["segmenter_thresholds"] is None
     assert "segmenter embedded: FPR" in printed

@@ -11,7 +11,7 @@ from safetensors import safe_open
 from ovnav.errors import UserError
 from ovnav.paths import SCENES_DIR
 from ovnav.perception import dataset, train_embedded
-from ovnav.perception.embedded_backend import EmbeddedSegmenter, load_model
+from ovnav.perception.embedded_backend import EmbeddedSegmenter, load_model, save_weights
 from ovnav.perception.embedded_model import ContextHead, EmbeddedConfig, EmbeddedSegNet
 from ovnav.perception.segmenter import build_segmenter, segmenter_dir
 from ovnav.scenes import vocabulary
@@ -86,7 +86,8 @@ def test_the_cli_ships_a_context_head_that_loads_and_segments(tmp_path):
     segmenter = build_segmenter("embedded", weights=out)
     chosen = json.loads(safe_open(str(out / "model.safetensors"), framework="pt").metadata()["info"])["validation"]
     assert segmenter.thresholds.default == chosen["threshold"]  # uncalibrated: the held-out choice
-    assert EmbeddedSegmenter.default_threshold(segmenter_dir("embedded")) == EmbeddedSegmenter.DEFAULT_THRESHOLD
+    save_weights(tmp_path / "bare" / "model.safetensors", EmbeddedSegNet(SMALL), info={})  # records no choice
+    assert EmbeddedSegmenter.default_threshold(tmp_path / "bare") == EmbeddedSegmenter.DEFAULT_THRESHOLD
     rgb = np.zeros((90, 160, 3), np.uint8)
     result = segmenter.segment(rgb, "sofa")
     assert result.mask.shape == (90, 160) and 0.0 <= result.confidence.min() <= result.confidence.max() <= 1.0

@@ -117,6 +117,8 @@ def run(args: argparse.Namespace) -> int:
                "episodes_file": args.episodes, "start": args.start, "camera": args.camera,
                "image_size": args.image_size,
                "segmenter": args.segmenter or "gt", "segmenter_image_size": args.segmenter_image_size,
+               "segmenter_weights": None if args.segmenter_weights is None else str(args.segmenter_weights),
+               "segmenter_thresholds": None if args.segmenter_thresholds is None else str(args.segmenter_thresholds),
                "lighting_seed": args.lighting_seed,
                "summary": summary, "pictures": [str(p) for p in written],
                "episodes": [r.to_dict() for r in result.results]}
