@@ -89,3 +89,28 @@ def test_calibration_at_the_navigation_image_size_records_it(tmp_path):
     assert status == 0
     assert saved["calibration"]["image_size_px"] == [90, 160]
     assert saved["calibration"]["frames"] >= 3  # an absent goal per view, a visible one when any
+
+
+def test_calibration_on_several_episode_files_takes_n_from_each(tmp_path, capsys):
+    import json
+
+    from ovnav.cli import main
+    from ovnav.nav.episodes import save
+    from ovnav.nav.generate import GenerateConfig, generate
+
+    files = []
+    for seed, split in ((0, "train"), (1, "val_seen")):
+        path = tmp_path / f"{split}.json.gz"
+        save(path, generate(["studio"], GenerateConfig(split=split, n=3, seed=seed)), split)
+        files.append(str(path))
+    out = tmp_path / "thresholds.json"
+    assert main(["calibrate", "--segmenter", "embedded", "--episodes", *files, "--n", "1", "2",
+                 "--image-size", "90x160", "--out", str(out)]) == 0
+    calibration = json.loads(out.read_text())["calibration"]
+    assert calibration["episodes"] == files and calibration["split"] == ["train", "val_seen"]
+    assert calibration["n"] == [1, 2] and calibration["frames"] >= 3 * 12  # 12 headings per episode
+    capsys.readouterr()
+    assert main(["calibrate", "--segmenter", "embedded", "--episodes", *files, "--n", "1", "2", "3",
+                 "--out", str(tmp_path / "other.json")]) == 2
+    assert "--n has 3 counts for 2 --episodes files" in capsys.readouterr().err
+    assert not (tmp_path / "other.json").exists()

@@ -1,11 +1,13 @@
 """Calibrate a segmenter's per-category confidence thresholds on a calibration split.
 
     platform calibrate --segmenter embedded --episodes scenes/episodes/train.json.gz --n 60
+    platform calibrate --segmenter embedded --episodes scenes/episodes/train.json.gz \
+        scenes/episodes/dev_unseen.json.gz --n 30 40
     platform calibrate --segmenter yoloe --scenes apartment_0 apartment_1 --frames-per-scene 120
 
 Frames are rendered at the camera profile's full resolution (as the env gives them), or at
 ``--image-size`` (calibrate at the size the policy is evaluated at: ``90x160``). They come
-from an episode file (per episode: the start pose turned through 12 headings of 30 deg, plus up to
+from episode files (per episode: the start pose turned through 12 headings of 30 deg, plus up to
 two goal viewpoints facing the nearest goal instance; the goal is the episode's text) or, with
 ``--scenes``, from random navigable views of scenes, each scored for one visible goal (when any) and
 one absent goal. Use a split you will not evaluate on (``train``, or other scenes): the file
@@ -18,6 +20,7 @@ and prints the before / after H.2 metrics.
 """
 
 import argparse
+import itertools
 import math
 from pathlib import Path
 
@@ -38,9 +41,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--segmenter", required=True, choices=sorted(SEGMENTERS), help="which segmenter")
     parser.add_argument("--segmenter-weights", type=Path, default=None, help="the segmenter's weights file or folder")
     source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--episodes", type=Path, help="calibration episode file (not the evaluation split)")
+    source.add_argument("--episodes", type=Path, nargs="+",
+                        help="calibration episode files (not the evaluation split); several cover more "
+                             "categories, e.g. a train split for the seen ones and a dev split for the unseen")
     source.add_argument("--scenes", nargs="+", help="calibrate on random views of these scenes instead")
-    parser.add_argument("--n", type=int, default=60, help="episodes to use from --episodes (evenly spaced)")
+    parser.add_argument("--n", type=int, nargs="+", default=[60],
+                        help="episodes to use from each --episodes file (evenly spaced): one count for all, "
+                             "or one per file")
     parser.add_argument("--frames-per-scene", type=int, default=120, help="views per scene with --scenes")
     parser.add_argument("--camera", default="ovon", help="camera profile of the rendered views")
     parser.add_argument("--image-size", default=None, metavar="WxH",
@@ -155,11 +162,18 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         from ovnav.nav import episodes as episode_io
 
-        episodes, split, _ = episode_io.load_with_info(args.episodes)
-        if not episodes:
-            raise UserError(f"{args.episodes}: no episodes to calibrate on")
-        views = episode_views(episodes, camera, args.n)
-        source = {"episodes": str(args.episodes), "split": split, "n": min(args.n, len(episodes))}
+        counts = args.n * len(args.episodes) if len(args.n) == 1 else args.n
+        if len(counts) != len(args.episodes):
+            raise UserError(f"--n has {len(args.n)} counts for {len(args.episodes)} --episodes files; "
+                            "give one count for all, or one per file")
+        loaded = [(path, *episode_io.load_with_info(path)[:2]) for path in args.episodes]
+        for path, episodes, _ in loaded:
+            if not episodes:
+                raise UserError(f"{path}: no episodes to calibrate on")
+        views = itertools.chain.from_iterable(episode_views(episodes, camera, n)
+                                              for (_, episodes, _), n in zip(loaded, counts))
+        source = {"episodes": [str(path) for path, _, _ in loaded], "split": [split for _, _, split in loaded],
+                  "n": [min(n, len(episodes)) for (_, episodes, _), n in zip(loaded, counts)]}
     else:
         views = _scene_views(args.scenes, camera, args.frames_per_scene, args.seed)
         source = {"scenes": list(args.scenes), "frames_per_scene": args.frames_per_scene, "seed": args.seed}
