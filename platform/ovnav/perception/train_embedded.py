@@ -202,6 +202,11 @@ def selection_score(metrics: SegMetrics) -> float:
     return total.mean_iou - 0.5 * (total.fpr + total.fnr)
 
 
+def best_threshold(scores: dict[float, SegMetrics]) -> tuple[float, SegMetrics]:
+    """The threshold of ``evaluate``'s scores with the best ``selection_score``, and its metrics."""
+    return max(scores.items(), key=lambda kv: selection_score(kv[1]))
+
+
 HEAD_WORDS = {"pixel": "a per-pixel MLP", "context": "dilated convolutions over the map (`context` head)"}
 
 
@@ -351,7 +356,7 @@ def run(args: argparse.Namespace) -> int:
         model.eval()
         scores = evaluate(model, val_columns, val, val_goals, goal_vectors, args.positive_weight)
         model.train()
-        threshold, metrics = max(scores.items(), key=lambda kv: selection_score(kv[1]))
+        threshold, metrics = best_threshold(scores)
         total = metrics.total
         print(f"epoch {epoch} step {step} | held-out t={threshold}: mIoU {total.mean_iou:.3f}"
               f" FPR {total.fpr:.3f} FNR {total.fnr:.3f} ({time.time() - started:.0f} s)", flush=True)
@@ -363,7 +368,7 @@ def run(args: argparse.Namespace) -> int:
     baseline_validation = None
     if args.baseline is not None:  # saved weights are prior-corrected already: no correction on top
         scores = evaluate(load_model(args.baseline), val_columns, val, val_goals, goal_vectors, positive_weight=1.0)
-        threshold, metrics = max(scores.items(), key=lambda kv: selection_score(kv[1]))
+        threshold, metrics = best_threshold(scores)
         baseline_validation = {"threshold": threshold, **metrics.total.summary()}
         print(f"baseline {args.baseline} | held-out t={threshold}: mIoU {metrics.total.mean_iou:.3f}"
               f" FPR {metrics.total.fpr:.3f} FNR {metrics.total.fnr:.3f}", flush=True)
