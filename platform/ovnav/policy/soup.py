@@ -4,8 +4,10 @@
 
 Checkpoints fine-tuned from one another stay in one basin of the loss, and the greedy success rate of
 neighbouring checkpoints of one recipe moves a lot from one to the next; the mean of their weights is
-a single network (same size, same speed) that smooths that out. Every checkpoint must have the same
-network config; each weight of the result is the weighted mean of that weight over the checkpoints.
+a single network (same size, same speed) that does not depend on where each run stopped. On the
+shipped policy's stages 11-14 it did not beat the shipped weights (0.400 on dev_unseen, as they do;
+the model card). Every checkpoint must have the same network config; each weight of the result is
+the weighted mean of that weight over the checkpoints.
 """
 
 from pathlib import Path
