@@ -22,9 +22,9 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 
+from ovnav.errors import UserError
 from ovnav.learning import checkpoint as ckpt
 from ovnav.learning import distributed as D
-from ovnav.errors import UserError
 from ovnav.learning.config import TrainConfig
 from ovnav.learning.gae import compute_gae, discounted_returns
 from ovnav.learning.mixing import LossMixer

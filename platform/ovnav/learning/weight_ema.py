@@ -12,6 +12,8 @@ import copy
 
 import torch
 
+from ovnav.errors import UserError
+
 EMA_POLICY_DIR = "policy_ema"
 
 
@@ -40,8 +42,6 @@ class WeightEMA:
 
     def load_state_dict(self, state: dict) -> None:
         if set(state["average"]) != set(self.average):
-            from ovnav.errors import UserError
-
             raise UserError("the checkpoint's weight average does not match this network; "
                             "resume with the run's own --init and config")
         self.decay = float(state["decay"])
