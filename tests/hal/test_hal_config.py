@@ -35,6 +35,7 @@ def test_json_and_defaults(tmp_path):
     ("[mid360]\npoint_data_type = 4\n", "point_data_type"),
     ("[create3]\ntransport = \"zenoh\"\n", "cyclonedds or rclpy"),
     ("[create3\n", "cannot parse"),
+    ("[zedx]\ncrop_to = \"hm3d\"\n", "crop_to: 'hm3d'; use none or a camera profile: ovon, zedx"),
 ])
 def test_mistakes_name_the_file_and_field(tmp_path, text, match):
     path = tmp_path / "robot.toml"
@@ -51,3 +52,5 @@ def test_backends_by_name():
     features = RealRobot(load_config().with_overrides(zedx={"depth": True})).observation_features
     assert features["rgb"].shape == (600, 960, 3) and features["depth_m"].shape == (600, 960)
     assert features["lidar_points"].shape == (-1, 4)
+    cropped = RealRobot(load_config().with_overrides(zedx={"crop_to": "ovon"})).observation_features
+    assert cropped["rgb"].shape == (503, 283, 3)

@@ -15,6 +15,7 @@ from typing import Any
 
 from ovnav.errors import UserError
 from ovnav.paths import CREATE3_DIR
+from ovnav.sim.camera import PROFILES
 
 DEFAULT_CONFIG_PATH = CREATE3_DIR / "robot.toml"
 
@@ -47,6 +48,9 @@ class ZedXConfig:
     mount_height_m: float = 0.8
     serial_number: int = 0
     """0 = the first camera found."""
+    crop_to: str = "none"
+    """A sim camera profile (``ovon``): cut the centre of every frame to its field of view and aspect
+    ratio, so the policy sees what it was trained on; ``none`` keeps the whole frame."""
 
 
 @dataclass(frozen=True)
@@ -135,6 +139,9 @@ def parse_config(data: dict[str, Any], source: str = "<dict>") -> RobotConfig:
     config = RobotConfig(**sections, source=source)
     if config.create3.transport not in ("cyclonedds", "rclpy"):
         raise UserError(f"{source} [create3].transport: {config.create3.transport!r}; use cyclonedds or rclpy")
+    if config.zedx.crop_to != "none" and config.zedx.crop_to not in PROFILES:
+        raise UserError(f"{source} [zedx].crop_to: {config.zedx.crop_to!r}; use none or a camera profile: "
+                        f"{', '.join(PROFILES)}")
     if config.mid360.point_data_type not in (1, 2, 3):
         raise UserError(f"{source} [mid360].point_data_type: {config.mid360.point_data_type}; use 1, 2 or 3")
     return config

@@ -18,6 +18,7 @@ from ovnav.hal.config import RobotConfig, load_config
 from ovnav.hal.contract import (LIDAR_FEATURES, ODOMETRY_FEATURES, Feature, Robot, StaleSensor,
                                 camera_features)
 from ovnav.hal.safety import SafeCommand, SafetyGuard
+from ovnav.sim.camera import PROFILES, profile
 
 BASE_TRANSPORTS: dict[str, str] = {
     "cyclonedds": "ovnav.hal.create3.dds:Create3Link",
@@ -64,9 +65,17 @@ class RealRobot(Robot):
         from ovnav.hal.zedx import RESOLUTIONS_PX
 
         out = dict(ODOMETRY_FEATURES)
-        if self.config.zedx.enabled:
-            width, height = RESOLUTIONS_PX[self.config.zedx.resolution]
-            out.update(camera_features(height, width, self.config.zedx.depth))
+        cfg = self.config.zedx
+        if cfg.enabled:
+            delivered = getattr(self.camera, "intrinsics", None)
+            if delivered is not None:
+                width, height = delivered.width_px, delivered.height_px
+            else:
+                nominal = PROFILES["zedx"].with_resolution(*RESOLUTIONS_PX[cfg.resolution])
+                if cfg.crop_to != "none":
+                    nominal = nominal.cropped_to(profile(cfg.crop_to), "zedx")
+                width, height = nominal.width_px, nominal.height_px
+            out.update(camera_features(height, width, cfg.depth))
         if self.config.mid360.enabled:
             out.update(LIDAR_FEATURES)
         return out

@@ -46,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="goal masks: gt (sim), embedded, yoloe, or none (empty masks, for policies that "
                              "ignore them); default gt in sim, embedded on the robot, the recorded masks in replay")
     parser.add_argument("--segmenter-weights", type=Path, default=None, help="the segmenter's weights file or folder")
-    parser.add_argument("--camera", default="ovon", help="sim camera profile (ovon or zedx)")
+    parser.add_argument("--camera", default="ovon", help="sim camera profile (ovnav.sim.camera: ovon, zedx, zedx-crop)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--topdown", type=Path, default=Path("run_topdown.png"), help="trajectory picture (PNG)")
     parser.add_argument("--quiet", action="store_true", help="no live status line")
