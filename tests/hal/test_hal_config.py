@@ -50,7 +50,7 @@ def test_backends_by_name():
     with pytest.raises(UserError, match="sim, real, replay"):
         backend_class("gazebo")
     features = RealRobot(load_config().with_overrides(zedx={"depth": True})).observation_features
-    assert features["rgb"].shape == (600, 960, 3) and features["depth_m"].shape == (600, 960)
+    assert features["rgb"].shape == (503, 283, 3) and features["depth_m"].shape == (503, 283)  # crop_to ovon
     assert features["lidar_points"].shape == (-1, 4)
-    cropped = RealRobot(load_config().with_overrides(zedx={"crop_to": "ovon"})).observation_features
-    assert cropped["rgb"].shape == (503, 283, 3)
+    whole = RealRobot(load_config().with_overrides(zedx={"crop_to": "none"})).observation_features
+    assert whole["rgb"].shape == (600, 960, 3)

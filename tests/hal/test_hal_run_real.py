@@ -3,6 +3,7 @@ UDP loopback, ZED X through a fake ``pyzed.sl``; every address comes from a robo
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 
@@ -66,6 +67,10 @@ def test_run_real_backend_end_to_end(tmp_path, domain_id, lidar_config, fake_pyz
     camera = rec.topic(T.RUN)[0].message["camera"]
     assert camera["calibration"]["fx_px"] == 368.0  # from the (fake) ZED calibration
     assert camera["sim_profile"]["hfov_deg"] == pytest.approx(camera["calibration"]["hfov_deg"])
+    # the default [zedx].crop_to = "ovon": the policy and the log get the centre 42 deg of the 960 x 600 frame
+    assert camera["crop_px"] == [338, 48, 283, 503] and camera["sim_profile"]["hfov_deg"] == pytest.approx(42, abs=0.1)
+    jpeg = np.frombuffer(rec.topic(T.RGB)[0].message.data, np.uint8)
+    assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (503, 283, 3)
 
 
 def test_discrete_forward_is_closed_loop_on_real_odometry(domain_id):

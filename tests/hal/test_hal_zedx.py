@@ -13,7 +13,7 @@ from ovnav.sim.camera import PROFILES, CameraProfile, crop_window_px
 
 
 def test_left_rgb_depth_and_calibration(fake_pyzed):
-    camera = ZedXCamera(ZedXConfig(depth=True, resolution="SVGA", serial_number=1234))
+    camera = ZedXCamera(ZedXConfig(depth=True, resolution="SVGA", serial_number=1234, crop_to="none"))
     camera.connect()
     try:
         first = camera.read(timeout_s=2.0)

@@ -48,9 +48,10 @@ class ZedXConfig:
     mount_height_m: float = 0.8
     serial_number: int = 0
     """0 = the first camera found."""
-    crop_to: str = "none"
-    """A sim camera profile (``ovon``): cut the centre of every frame to its field of view and aspect
-    ratio, so the policy sees what it was trained on; ``none`` keeps the whole frame."""
+    crop_to: str = "ovon"
+    """A sim camera profile: cut the centre of every frame to its field of view and aspect ratio, so
+    the policy sees what it was trained on (the shipped policy: ``ovon``); ``none`` keeps the whole
+    frame (for a policy trained with ``--camera zedx``)."""
 
 
 @dataclass(frozen=True)

@@ -134,13 +134,16 @@ def topdown_picture(args: argparse.Namespace, robot: Robot, result: RunResult, l
 
 
 def camera_description(robot: Robot) -> dict[str, Any] | None:
-    """The real camera's calibration and the sim profile that matches it; the sim profile in sim."""
+    """The real camera's calibration (of the frames the policy gets, after ``[zedx].crop_to``), the window
+    cut from the sensor's image, and the sim profile that matches it; the sim profile in sim."""
     from dataclasses import asdict
 
-    intrinsics = getattr(getattr(robot, "camera", None), "intrinsics", None)
+    camera = getattr(robot, "camera", None)
+    intrinsics = getattr(camera, "intrinsics", None)
     if intrinsics is not None:
         mount_m = robot.config.zedx.mount_height_m
-        return {"calibration": asdict(intrinsics), "sim_profile": asdict(intrinsics.to_profile(mount_m))}
+        return {"calibration": asdict(intrinsics), "crop_px": camera.crop_px,
+                "sim_profile": asdict(intrinsics.to_profile(mount_m))}
     profile = getattr(robot, "camera_profile", None)
     return None if profile is None else {"sim_profile": asdict(profile)}
 
