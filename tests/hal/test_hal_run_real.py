@@ -48,6 +48,7 @@ def test_run_real_backend_end_to_end(tmp_path, domain_id, lidar_config, fake_pyz
         lidar_fake.start_streaming()
         code = main(["run", "--backend", "real", "--robot-config", str(config_path), "--policy", "random",
                      "--goal", "white box", "--max-steps", "4", "--segmenter", "none", "--seed", "3",
+                     "--image-size", "90x160",
                      "--record", str(tmp_path / "real.mcap"), "--topdown", str(tmp_path / "map.png"),
                      "--quiet", "--json"])
         assert lidar_fake.point_data_type == 3
@@ -67,10 +68,11 @@ def test_run_real_backend_end_to_end(tmp_path, domain_id, lidar_config, fake_pyz
     camera = rec.topic(T.RUN)[0].message["camera"]
     assert camera["calibration"]["fx_px"] == 368.0  # from the (fake) ZED calibration
     assert camera["sim_profile"]["hfov_deg"] == pytest.approx(camera["calibration"]["hfov_deg"])
-    # the default [zedx].crop_to = "ovon": the policy and the log get the centre 42 deg of the 960 x 600 frame
+    # the default [zedx].crop_to = "ovon": the camera gives the centre 42 deg of its 960 x 600 frame, and
+    # --image-size brings that to the policy's 90 x 160 frame before the policy and the log see it
     assert camera["crop_px"] == [338, 48, 283, 503] and camera["sim_profile"]["hfov_deg"] == pytest.approx(42, abs=0.1)
     jpeg = np.frombuffer(rec.topic(T.RGB)[0].message.data, np.uint8)
-    assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (503, 283, 3)
+    assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (160, 90, 3)
 
 
 def test_discrete_forward_is_closed_loop_on_real_odometry(domain_id):

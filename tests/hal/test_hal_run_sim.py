@@ -3,6 +3,7 @@
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 
@@ -51,8 +52,6 @@ def test_expert_reaches_sequential_goals_and_records(sim_run):
             expected_bump = int(command["collided"] and step.message["action"] == 1)
     poses = [(m.message.translation.x, m.message.translation.y) for m in rec.topic(T.TF)]
     assert np.linalg.norm(np.subtract(poses[-1], poses[0])) > 0.5
-    import cv2
-
     picture = cv2.imread(str(out / "top.png"))
     assert picture is not None and picture.shape[0] > 100
 
@@ -62,7 +61,7 @@ def short_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("short")
     code = main(["run", "--backend", "sim", "--policy", "expert", "--goal", "bed", "--max-steps", "20",
                  "--topdown", str(out / "t.png"), "--quiet", "--json", "--max-speed", "0.2",
-                 "--record", str(out / "short.mcap")])
+                 "--record", str(out / "short.mcap"), "--image-size", "90x160"])
     return code, out
 
 
@@ -76,6 +75,8 @@ def test_sim_summary_reports_success(short_run, capfd):
     # --max-speed 0.2: no twist above it was sent, and the forward moves did use it
     fastest = max(m.message["max_linear_mps"] for m in rec.topic(T.CMD_VEL))
     assert 0.15 < fastest <= 0.2 + 1e-9
+    jpeg = np.frombuffer(rec.topic(T.RGB)[0].message.data, np.uint8)  # --image-size: sim renders 90 x 160
+    assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (160, 90, 3)
 
 
 def test_replay_agreement(sim_run, capsys, tmp_path):
@@ -87,6 +88,8 @@ def test_replay_agreement(sim_run, capsys, tmp_path):
     assert report["steps"] == report["recorded_steps"] == n and report["recording_complete"]
     assert 0.0 <= report["agreement"] <= 1.0
     assert np.array(report["confusion_recorded_x_policy"]).sum() == n
+    assert main(["replay", str(out / "run.mcap"), "--policy", "random", "--image-size", "90x160", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["steps"] == n
     # the same loop through 'platform run --backend replay', lidar occupancy picture from the recorded clouds
     assert main(["run", "--backend", "replay", "--log", str(out / "run.mcap"), "--policy", "random",
                  "--topdown", str(tmp_path / "replay.png"), "--quiet", "--json"]) == 0

@@ -1,7 +1,8 @@
 """The navigation loop shared by every backend: sequential language goals, policy, motion, recording.
 
-Per step: observation -> goal mask (a segmenter, or the recorded mask in replay), the previous action and
-whether it was a blocked forward move (``bumped``) -> policy ->
+Per step: observation (its frames resized to the policy's frame size when one is given) -> goal mask
+(a segmenter, or the recorded mask in replay), the previous action and whether it was a blocked
+forward move (``bumped``) -> policy ->
 the discrete action executed closed loop on odometry (``ovnav.hal.motion``) -> the next step. A goal
 ends when the policy says STOP or after ``max_steps``; then the next goal starts from where the robot
 stands (the paper's real-robot demo). Everything the policy saw and did can go to an MCAP
@@ -13,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+import cv2
 import numpy as np
 
 from ovnav.hal.contract import Robot
@@ -78,13 +80,33 @@ def status_line(goal_index: int, n_goals: int, goal: str, step: int, action: Act
             f"policy {1e3 * inference_s:5.1f} ms   ")
 
 
+FRAME_KEYS = {"rgb": cv2.INTER_AREA, "depth_m": cv2.INTER_NEAREST, "goal_mask": cv2.INTER_NEAREST,
+              "category_id": cv2.INTER_NEAREST}
+"""The per-pixel observation keys and how each is resized: colour is averaged, depth, masks and ids
+are never mixed across pixels."""
+
+
+def resize_frames(obs: dict[str, Any], frame_px: tuple[int, int] | None) -> dict[str, Any]:
+    """``obs`` with every per-pixel key (``FRAME_KEYS``) at ``frame_px`` = (width, height), e.g. a 503 x 283
+    ZED X window brought to the 90 x 160 frames the policy was trained on; None or the same size: unchanged."""
+    if frame_px is None:
+        return obs
+    for key, interpolation in FRAME_KEYS.items():
+        image = obs.get(key)
+        if image is not None and (image.shape[1], image.shape[0]) != tuple(frame_px):
+            obs[key] = cv2.resize(image, tuple(frame_px), interpolation=interpolation)
+    return obs
+
+
 def run_navigation(robot: Robot, policy, goals: list[str], masker: Masker, executor: Executor,
                    embed: Callable[[str], np.ndarray], max_steps: int = 500, recorder=None, judge: Judge | None = None,
                    live: bool = True, lidar_map=None,
-                   on_step: Callable[[int, dict, Any], None] | None = None) -> RunResult:
+                   on_step: Callable[[int, dict, Any], None] | None = None,
+                   frame_px: tuple[int, int] | None = None) -> RunResult:
     """Drive ``robot`` to each goal in turn; returns what happened.
 
-    ``lidar_map`` (a ``LidarMap``) integrates every lidar frame; ``on_step(step, obs, decision)`` sees each decision.
+    ``lidar_map`` (a ``LidarMap``) integrates every lidar frame; ``on_step(step, obs, decision)`` sees each
+    decision; ``frame_px`` (width, height) resizes every frame before the segmenter, the policy and the recording.
     """
     result = RunResult()
     step_total = 0
@@ -98,7 +120,7 @@ def run_navigation(robot: Robot, policy, goals: list[str], masker: Masker, execu
             prev: Action | None = None
             bumped = False
             for step in range(max_steps):
-                obs = robot.get_observation()
+                obs = resize_frames(robot.get_observation(), frame_px)
                 if lidar_map is not None and obs.get("lidar_points") is not None:
                     lidar_map.add(obs["lidar_points"], (obs["odom.x_m"], obs["odom.y_m"], obs["odom.yaw_rad"]))
                 obs["goal_mask"] = masker(obs, goal)

@@ -55,6 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy", default=None, help="a policy directory or shipped policy name")
     parser.add_argument("--segmenter", default=None, help="recompute goal masks (embedded, yoloe); default: recorded")
     parser.add_argument("--segmenter-weights", type=Path, default=None)
+    parser.add_argument("--image-size", default=None, metavar="WxH",
+                        help="resize the recorded frames (and masks) to W x H pixels, the policy's frame size")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
 
@@ -68,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     policy = AgreementPolicy(build_policy(args.policy, robot, args.seed))
     run_args = argparse.Namespace(backend="replay", scene=None, segmenter=args.segmenter,
                                   segmenter_weights=args.segmenter_weights, record=None,
-                                  max_steps=10**9, quiet=True, topdown=None)
+                                  max_steps=10**9, quiet=True, topdown=None, image_size=args.image_size)
     navigate(run_args, robot, policy, robot.goals())
     report = {"log": str(args.log), "policy": policy.inner.name, "recorded_steps": len(robot.steps),
               "recording_complete": robot.recording.complete, **policy.report()}

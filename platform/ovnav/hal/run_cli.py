@@ -24,6 +24,7 @@ from ovnav.hal.loop import RunResult, run_navigation
 from ovnav.hal.safety import Terminated, stop_on_signals
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
 from ovnav.recording import topics as T
+from ovnav.sim.camera import parse_image_size, profile
 
 DEFAULT_SCENE = "studio"
 DEFAULT_SEGMENTER = {"sim": "gt", "real": "embedded", "replay": "recorded"}
@@ -47,6 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "ignore them); default gt in sim, embedded on the robot, the recorded masks in replay")
     parser.add_argument("--segmenter-weights", type=Path, default=None, help="the segmenter's weights file or folder")
     parser.add_argument("--camera", default="ovon", help="sim camera profile (ovnav.sim.camera: ovon, zedx, zedx-crop)")
+    parser.add_argument("--image-size", default=None, metavar="WxH",
+                        help="frames resized to W x H pixels before the segmenter and the policy (sim renders at "
+                             "that size): the frame size the policy was trained and evaluated at, 90x160 for the "
+                             "shipped one (default: as the camera delivers them)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--topdown", type=Path, default=Path("run_topdown.png"), help="trajectory picture (PNG)")
     parser.add_argument("--quiet", action="store_true", help="no live status line")
@@ -62,7 +67,11 @@ def make_robot(args: argparse.Namespace, depth: bool = False) -> Robot:
     else a UserError that says how to get it."""
     cls = backend_class(args.backend)
     if args.backend == "sim":
-        return cls(args.scene, camera=args.camera, seed=args.seed, max_speed_mps=args.max_speed, depth=depth)
+        camera = profile(args.camera)
+        frame_px = parse_image_size(args.image_size)
+        if frame_px is not None:
+            camera = camera.with_resolution(*frame_px)
+        return cls(args.scene, camera=camera, seed=args.seed, max_speed_mps=args.max_speed, depth=depth)
     if args.backend == "real":
         from ovnav.hal.config import load_config
 
@@ -176,7 +185,8 @@ def navigate(args: argparse.Namespace, robot: Robot, policy, goals: list[str], o
                                         "goals": goals, "segmenter": segmenter, "camera": camera_description(robot)},
                                int(robot.now_s() * 1e9))
             result = run_navigation(robot, policy, goals, masker, executor, embed, args.max_steps, recorder, judge,
-                                    live=not args.quiet, lidar_map=lidar_map, on_step=on_step)
+                                    live=not args.quiet, lidar_map=lidar_map, on_step=on_step,
+                                    frame_px=parse_image_size(args.image_size))
             if recorder is not None:
                 recorder.write(T.RUN, {"summary": result.summary()}, int(robot.now_s() * 1e9))
             if args.topdown is not None:
