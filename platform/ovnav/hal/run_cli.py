@@ -24,7 +24,7 @@ from ovnav.hal.loop import RunResult, run_navigation
 from ovnav.hal.safety import Terminated, stop_on_signals
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
 from ovnav.recording import topics as T
-from ovnav.sim.camera import parse_image_size, profile
+from ovnav.sim.camera import PROFILES, parse_image_size, profile
 
 DEFAULT_SCENE = "studio"
 DEFAULT_SEGMENTER = {"sim": "gt", "real": "embedded", "replay": "recorded"}
@@ -47,7 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="goal masks: gt (sim), embedded, yoloe, or none (empty masks, for policies that "
                              "ignore them); default gt in sim, embedded on the robot, the recorded masks in replay")
     parser.add_argument("--segmenter-weights", type=Path, default=None, help="the segmenter's weights file or folder")
-    parser.add_argument("--camera", default="ovon", help="sim camera profile (ovnav.sim.camera: ovon, zedx, zedx-crop)")
+    parser.add_argument("--camera", default="ovon",
+                        help=f"sim camera profile (ovnav.sim.camera: {', '.join(PROFILES)})")
     parser.add_argument("--image-size", default=None, metavar="WxH",
                         help="frames resized to W x H pixels before the segmenter and the policy (sim renders at "
                              "that size): the frame size the policy was trained and evaluated at, 90x160 for the "

@@ -26,7 +26,7 @@ from ovnav.learning.config import (ALGOS, CONFIG_JSON, HelpFormatter, TrainConfi
                                    config_overrides, load_config, save_config)
 from ovnav.nav.teachers import TEACHERS
 from ovnav.perception.predicted_masks import add_segmenter_arguments
-from ovnav.sim.camera import parse_image_size
+from ovnav.sim.camera import PROFILES, parse_image_size
 
 
 
@@ -44,7 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenes", nargs="+", default=None,
                         help="scenes to generate train episodes from into the run dir (when --episodes is absent)")
     parser.add_argument("--n-episodes", type=int, default=200, help="episodes to generate with --scenes")
-    parser.add_argument("--camera", default="ovon", help="camera profile (ovnav.sim.camera: ovon, zedx, zedx-crop)")
+    parser.add_argument("--camera", default="ovon",
+                        help=f"camera profile (ovnav.sim.camera: {', '.join(PROFILES)})")
     parser.add_argument("--image-size", default=None, metavar="WxH",
                         help="render at W x H pixels instead of the profile's (same FOV), e.g. 180x320")
     parser.add_argument("--in-process", action="store_true",

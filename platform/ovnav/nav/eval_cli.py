@@ -23,7 +23,7 @@ from ovnav.nav.metrics import summarise
 from ovnav.paths import DEFAULT_POLICY
 from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
-from ovnav.sim.camera import parse_image_size
+from ovnav.sim.camera import PROFILES, parse_image_size
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,7 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--start", type=int, default=0,
                         help="skip the file's first START episodes (e.g. those used to select a checkpoint)")
     parser.add_argument("--seeds", type=int, default=1, help="number of seeds (0..K-1)")
-    parser.add_argument("--camera", default="ovon", help="camera profile (ovnav.sim.camera: ovon, zedx, zedx-crop)")
+    parser.add_argument("--camera", default="ovon",
+                        help=f"camera profile (ovnav.sim.camera: {', '.join(PROFILES)})")
     parser.add_argument("--image-size", default=None, metavar="WxH",
                         help="render at W x H pixels instead of the profile's (same FOV), e.g. 90x160: "
                              "a policy squashes frames to its own input size, so it sees nearly the same input")
