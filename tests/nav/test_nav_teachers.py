@@ -1,7 +1,7 @@
 """Teachers: the frontier explorer's field of view and occlusion, the expert (plain, tolerant,
 sighted and view-stop) reaching a goal in the other room of the two-room scene, the forward
 tolerance of a greedy step, the sighted explorer heading for the goal only once it has been in view,
-and the view-stop explorer's STOP."""
+the view-stop explorer's STOP, and the scanning explorer's one-way turns."""
 
 import math
 
@@ -31,7 +31,7 @@ def test_visible_cells_respect_fov_range_and_walls():
 
 
 @pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted", "expert-view-stop",
-                                     "expert-forward"])
+                                     "expert-forward", "expert-scan"])
 def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
@@ -97,6 +97,26 @@ def test_forward_tolerance_drives_on_up_to_the_tolerance_off_the_best_heading(st
     for off_deg, turn in ((90.0, Action.TURN_RIGHT), (-90.0, Action.TURN_LEFT)):
         pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
         assert greedy_step(field, grid, pose, forward_tolerance_deg=FORWARD_TOLERANT_DEG) == turn
+
+
+def test_far_turn_scans_one_way_to_headings_out_of_view(start_state):
+    x, y = 1.4, 0.0
+    field, grid = start_state.planning_field, start_state.grid
+    headings = np.radians(np.arange(0.0, 360.0, 5.0))
+    ends = [field.at(x + 0.25 * math.cos(h), y + 0.25 * math.sin(h)) for h in headings]
+    heading = float(headings[int(np.argmin(ends))])
+    left = Action.TURN_LEFT
+    for off_deg, short_way in ((30.0, Action.TURN_RIGHT), (-30.0, Action.TURN_LEFT)):
+        pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
+        assert greedy_step(field, grid, pose, far_turn=left) == short_way  # at the edge of the view
+    for off_deg in (60.0, 90.0, 150.0, -60.0, -150.0):
+        pose = (x, y, wrap_rad(heading + math.radians(off_deg)))
+        assert greedy_step(field, grid, pose, far_turn=left) == left  # out of view: always the scan turn
+    pose = (x, y, wrap_rad(heading + math.radians(90.0)))
+    turns = 0
+    while (action := greedy_step(field, grid, pose, far_turn=left)) == left:
+        pose, turns = (x, y, wrap_rad(pose[2] + math.radians(30.0))), turns + 1
+    assert action == Action.MOVE_FORWARD and turns == 9  # the way on 90 deg to the right: 270 deg to the left
 
 
 def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(start_state):

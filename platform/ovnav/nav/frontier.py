@@ -53,6 +53,9 @@ class FrontierConfig:
     stop_view_fraction: float | None = None
     """Near a viewpoint, STOP without turning further once the goal covers this share of the frame
     (``teachers.face_or_stop``); None: only once facing the object."""
+    scan_turn: Action | None = None
+    """While exploring, turn this way towards a frontier heading more than ``SCAN_NEAR_STEPS`` turn
+    steps off (``teachers.greedy_step``'s ``far_turn``); None: the short way."""
 
 
 def visible_cells(free: np.ndarray, resolution_m: float, cell: tuple[int, int], yaw_rad: float,
@@ -178,7 +181,7 @@ class FrontierExplorer:
                     return None
             masks = (state.planning_graph.navigable, state.grid.navigable)
             action = greedy_step(self.target_field, state.grid, state.pose, masks, self.memory,
-                                 self.config.forward_tolerance_deg)
+                                 self.config.forward_tolerance_deg, self.config.scan_turn)
             if action is not None:
                 return action
             frontier[self.target_cell] = False  # reached: take the next frontier
@@ -275,4 +278,25 @@ class ViewStopFrontierExplorer(SightedFrontierExplorer):
     def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
             forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=TOLERANT_ARRIVED_M,
             stop_view_fraction=SIGHTED_FRACTION)):
+        super().__init__(seed, config)
+
+
+class ScanningSightedExplorer(SightedFrontierExplorer):
+    """The sighted explorer that, while exploring, turns left whenever its frontier heading is out of
+    view (more than ``SCAN_NEAR_STEPS`` turn steps, 30 deg, off), and the short way only towards a
+    heading at the edge of the view or nearer.
+
+    The frontier target is hidden from the student: which way the sighted explorer turns to it, the
+    short way, is a label the student's frames cannot tell, so a student that guesses wrong spins a
+    full circle and more (``ForwardSightedExplorer``). This label is one direction whenever the frame
+    cannot show where to go: scan left until the way on comes into view, then head for it. Its paths
+    turn more (up to 300 deg instead of 180); the goal's path, once the goal was seen, still turns the
+    short way.
+    """
+
+    name = "expert-scan"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=TOLERANT_ARRIVED_M,
+            scan_turn=Action.TURN_LEFT)):
         super().__init__(seed, config)

@@ -5,6 +5,8 @@
 best one and STOPping anywhere 0.2 m from a viewpoint, for DAgger labels a student can follow),
 ``expert-sighted`` (the tolerant one, heading for the goal only once it has been in view),
 ``expert-view-stop`` (the sighted one, STOPping near a viewpoint whenever the goal shows in the frame),
+``expert-forward`` (the sighted one, driving on up to 60 deg off), ``expert-scan`` (the sighted one,
+turning always left while exploring towards a heading out of view),
 ``shortest-path`` (follows the goal's geodesic field) and ``random``.
 Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Action`` each step;
 ``build_teacher(name, seed)`` makes one. The environment hands out the state with
@@ -39,6 +41,9 @@ TOLERANT_FORWARD_DEG = float(TURN_STEP_DEG)
 """The ``expert-tolerant`` teacher's forward tolerance: one turn step off the best heading still drives on."""
 FORWARD_TOLERANT_DEG = 2.0 * TURN_STEP_DEG
 """The ``expert-forward`` teacher's forward tolerance: two turn steps off the best heading still drive on."""
+SCAN_NEAR_STEPS = 1
+"""The ``expert-scan`` teacher turns the short way only towards headings this many turn steps away or
+fewer (30 deg: at the edge of the 42 deg benchmark view); farther ones, out of view, it turns left to."""
 SURE_SUCCESS_M = SUCCESS_RADIUS_M - 0.05
 """A STOP this close to a viewpoint succeeds with 5 cm to spare."""
 TOLERANT_ARRIVED_M = SURE_SUCCESS_M
@@ -143,12 +148,13 @@ class CollisionMemory:
 
 def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float],
                 masks: tuple[np.ndarray, ...] = (), memory: CollisionMemory | None = None,
-                forward_tolerance_deg: float = 0.0) -> Action | None:
+                forward_tolerance_deg: float = 0.0, far_turn: Action | None = None) -> Action | None:
     """One move down ``field``: forward when the current heading is (nearly) best, else a turn.
 
     "Nearly": the current heading's move ends at most ``HEADING_KEEP_M`` higher than the best
     heading's, or the best heading is at most ``forward_tolerance_deg`` away (and the current move
-    still lowers the field).
+    still lowers the field). Turns go the short way; with ``far_turn`` (``TURN_LEFT`` or ``TURN_RIGHT``)
+    a best heading more than ``SCAN_NEAR_STEPS`` turn steps away is turned to that way instead.
     Headings whose move would leave the first of ``masks`` (default: the grid's navigable cells) are
     skipped, then with the next mask if none is left; so are moves ``memory`` saw blocked here.
     Returns None when no heading lowers the field (at its minimum, or stuck).
@@ -176,6 +182,8 @@ def greedy_step(field: DistanceField, grid: Any, pose: tuple[float, float, float
         close_enough = abs(best_k) * TURN_STEP_DEG <= forward_tolerance_deg + 1e-9
         if current_value < here and (current_value <= best_value + HEADING_KEEP_M or close_enough):
             return Action.MOVE_FORWARD
+        if far_turn is not None and abs(best_k) > SCAN_NEAR_STEPS:
+            return far_turn
         return Action.TURN_LEFT if best_k > 0 else Action.TURN_RIGHT
     return None
 
@@ -276,6 +284,7 @@ TEACHERS: dict[str, str] = {
     "expert-sighted": "ovnav.nav.frontier:SightedFrontierExplorer",
     "expert-view-stop": "ovnav.nav.frontier:ViewStopFrontierExplorer",
     "expert-forward": "ovnav.nav.frontier:ForwardSightedExplorer",
+    "expert-scan": "ovnav.nav.frontier:ScanningSightedExplorer",
     "shortest-path": "ovnav.nav.teachers:ShortestPathTeacher",
     "random": "ovnav.nav.teachers:RandomTeacher",
 }
