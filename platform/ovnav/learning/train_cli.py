@@ -60,6 +60,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the network also takes the goal's distance from the depth image (not in the paper; "
                              "ovnav.policy.goal_depth); with --init, the checkpoint's network gains that input and "
                              "starts computing the same function")
+    parser.add_argument("--context", type=int, default=None, metavar="STEPS",
+                        help="steps the network attends to: its window at inference and the longest training chunk "
+                             "(--context-length follows unless given); no weight depends on it, so with --init the "
+                             "checkpoint's network gets this window. Chunks never cross a rollout, so give "
+                             "--rollout-steps at least this long (default: the network's own, 100)")
     parser.add_argument("--encoder-weights", default=None, help="local weights of the image encoder (SigLIP)")
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads per rank")
@@ -74,6 +79,8 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
     for name, key in (("algo", "algo"), ("envs", "num_envs"), ("steps", "total_steps")):
         if getattr(args, name, None) is not None:
             overrides[key] = getattr(args, name)
+    if getattr(args, "context", None) is not None and "context_length" not in overrides:
+        overrides["context_length"] = args.context
     config_path = args.out / CONFIG_JSON
     if args.resume:
         saved, settings = load_config(config_path)
@@ -93,6 +100,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "init": str(args.init) if args.init else None,
         "bump_input": bool(args.bump_input),
         "goal_depth_input": bool(args.goal_depth_input),
+        "context": args.context,
         "segmenter": args.segmenter,
         "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None,
         "segmenter_thresholds": str(args.segmenter_thresholds) if args.segmenter_thresholds else None,
@@ -120,7 +128,7 @@ def env_wrapper(settings: dict):
 def policy_config_of(settings: dict):
     """The network to train: the saved one on --resume, else the --init checkpoint's (a --config
     given with it must agree), else the --config preset; with --bump-input / --goal-depth-input, that network
-    taking the bump / the goal depth."""
+    taking the bump / the goal depth; with --context, attending to that many steps."""
     from dataclasses import replace
 
     from ovnav.policy.checkpoint import load_checkpoint
@@ -129,13 +137,15 @@ def policy_config_of(settings: dict):
     if settings.get("policy_config"):
         return config_from_dict(settings["policy_config"], source="the run's config.json")
     added = {name: True for name in ("bump_input", "goal_depth_input") if settings.get(name)}
+    if settings.get("context"):
+        added["context"] = int(settings["context"])
     if not settings.get("init"):
         return replace(preset(settings["policy"]), **added).validate()
     init_config = load_checkpoint(settings["init"]).config
     if settings.get("policy") and preset(settings["policy"]) != init_config:
         raise UserError(f"--config {settings['policy']} differs from the network of --init {settings['init']}; "
                         "drop --config to fine-tune the checkpoint's own network")
-    return replace(init_config, **added)
+    return replace(init_config, **added).validate()
 
 
 def init_network(settings: dict):

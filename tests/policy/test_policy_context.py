@@ -1,0 +1,49 @@
+"""``platform train --context STEPS``: a checkpoint's network gets a longer or shorter attention window
+without a weight changing, and the run trains and saves it with that window."""
+
+import dataclasses
+import json
+
+import pytest
+import torch
+
+from policy_chunks import random_chunk
+from ovnav.cli import main
+from ovnav.errors import UserError
+from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.generate import GenerateConfig, generate
+from ovnav.policy.checkpoint import load_checkpoint, save_checkpoint
+from ovnav.policy.config import preset
+from ovnav.policy.model import build_policy
+
+
+def test_context_changes_the_window_and_no_weight(tmp_path):
+    torch.manual_seed(0)
+    path = save_checkpoint(tmp_path / "ckpt", build_policy("tiny"), steps=0)
+    settings = {"policy": None, "init": str(path), "context": 3}
+    assert policy_config_of(settings) == dataclasses.replace(preset("tiny"), context=3)
+    original = load_checkpoint(path).model.eval()
+    short = build_policy(policy_config_of(settings)).eval()  # as the trainer builds it
+    short.load_state_dict(init_network(settings).state_dict())
+    chunk = random_chunk(original.cfg)
+    with torch.no_grad():
+        full = original(**chunk, with_seg=False).logits
+        windowed = short(**chunk, with_seg=False).logits
+    torch.testing.assert_close(windowed[:, :3], full[:, :3], rtol=0, atol=0)  # the first 3 steps see all there is
+    assert not torch.allclose(windowed[:, 3:], full[:, 3:])  # later ones no longer see the start
+    with pytest.raises(UserError, match="context"):
+        policy_config_of({**settings, "context": preset("tiny").max_positions + 1})
+
+
+def test_train_with_context_saves_the_window_and_trains_on_chunks_that_long(tmp_path):
+    torch.manual_seed(0)
+    path = save_checkpoint(tmp_path / "ckpt", build_policy("tiny"), steps=0)
+    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
+    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
+    assert main(["train", "--algo", "dagger", "--init", str(path), "--context", "6", "--episodes", str(episodes),
+                 "--steps", "16", "--envs", "1", "--rollout-steps", "8", "--in-process", "--image-size", "64x112",
+                 "--no-progress", "--out", str(tmp_path / "run")]) == 0
+    assert load_checkpoint(tmp_path / "run" / "policy").config.context == 6
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert saved["train"]["context_length"] == 6 and saved["policy_config"]["context"] == 6
