@@ -47,3 +47,4 @@ def test_train_with_context_saves_the_window_and_trains_on_chunks_that_long(tmp_
     assert load_checkpoint(tmp_path / "run" / "policy").config.context == 6
     saved = json.loads((tmp_path / "run" / "config.json").read_text())
     assert saved["train"]["context_length"] == 6 and saved["policy_config"]["context"] == 6
+    assert main(["train", "--resume", "--context", "8", "--out", str(tmp_path / "run")]) == 2  # a run keeps its window

@@ -79,6 +79,9 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
     for name, key in (("algo", "algo"), ("envs", "num_envs"), ("steps", "total_steps")):
         if getattr(args, name, None) is not None:
             overrides[key] = getattr(args, name)
+    if args.resume and getattr(args, "context", None) is not None:
+        raise UserError(f"--context sets the window of a new run's network; {args.out} keeps the one it started "
+                        "with (drop --context, or start a new run with --init)")
     if getattr(args, "context", None) is not None and "context_length" not in overrides:
         overrides["context_length"] = args.context
     config_path = args.out / CONFIG_JSON
