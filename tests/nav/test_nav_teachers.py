@@ -50,6 +50,9 @@ def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, tea
         assert info["success"] and info["collisions"] == 0
         assert actions[-1] == Action.STOP and info["spl"] > 0.5
         assert modes[0] == "explore" and modes[-1] == "goal"
+        if teacher == "expert-scan":  # the short way right is one step at most; farther, it scans left
+            assert not any(modes[i - 1] == modes[i] == "explore" and actions[i - 1] == actions[i] == Action.TURN_RIGHT
+                           for i in range(1, len(actions)))
         assert env.teacher.explored.sum() > 0
     finally:
         env.close()
