@@ -41,7 +41,8 @@ class OVSegDTAgent:
         self.device = torch.device(device)
         self.network = OVSegDT(self.policy_config).to(self.device).eval()
         self.encoder = encoder or build_image_encoder(
-            self.policy_config.image_encoder, encoder_weights, self.policy_config.image_px)
+            self.policy_config.image_encoder, encoder_weights, self.policy_config.image_px,
+            self.policy_config.image_regions)
         self.encoder.network.to(self.device)
         self.num_actions = self.policy_config.n_actions
         self.mask_encoder_frozen = False

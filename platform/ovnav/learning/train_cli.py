@@ -60,6 +60,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the network also takes the goal's distance from the depth image (not in the paper; "
                              "ovnav.policy.goal_depth); with --init, the checkpoint's network gains that input and "
                              "starts computing the same function")
+    parser.add_argument("--image-regions", action="store_true",
+                        help="the network also takes the image encoder's activations averaged over each quadrant of "
+                             "the frame (not in the paper; EfficientNet-Lite0 only, ovnav.policy.image_encoder); with "
+                             "--init, the checkpoint's network gains that input and starts computing the same function")
     parser.add_argument("--context", type=int, default=None, metavar="STEPS",
                         help="steps the network attends to: its window at inference and the longest training chunk "
                              "(--context-length follows unless given); no weight depends on it, so with --init the "
@@ -103,6 +107,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "init": str(args.init) if args.init else None,
         "bump_input": bool(args.bump_input),
         "goal_depth_input": bool(args.goal_depth_input),
+        "image_regions": bool(args.image_regions),
         "context": args.context,
         "segmenter": args.segmenter,
         "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None,
@@ -130,8 +135,9 @@ def env_wrapper(settings: dict):
 
 def policy_config_of(settings: dict):
     """The network to train: the saved one on --resume, else the --init checkpoint's (a --config
-    given with it must agree), else the --config preset; with --bump-input / --goal-depth-input, that network
-    taking the bump / the goal depth; with --context, attending to that many steps."""
+    given with it must agree), else the --config preset; with --bump-input / --goal-depth-input / --image-regions,
+    that network taking the bump / the goal depth / the quadrant features; with --context, attending to that many
+    steps."""
     from dataclasses import replace
 
     from ovnav.policy.checkpoint import load_checkpoint
@@ -139,7 +145,7 @@ def policy_config_of(settings: dict):
 
     if settings.get("policy_config"):
         return config_from_dict(settings["policy_config"], source="the run's config.json")
-    added = {name: True for name in ("bump_input", "goal_depth_input") if settings.get(name)}
+    added = {name: True for name in ("bump_input", "goal_depth_input", "image_regions") if settings.get(name)}
     if settings.get("context"):
         added["context"] = int(settings["context"])
     if not settings.get("init"):
@@ -152,16 +158,18 @@ def policy_config_of(settings: dict):
 
 
 def init_network(settings: dict):
-    """The --init checkpoint's network, given the bump and goal-depth inputs when the run asks for them
-    (``with_bump_input``, ``with_goal_depth_input``)."""
+    """The --init checkpoint's network, given the bump, goal-depth and region inputs when the run asks for them
+    (``with_bump_input``, ``with_goal_depth_input``, ``with_image_regions``)."""
     from ovnav.policy.checkpoint import load_checkpoint
-    from ovnav.policy.model import with_bump_input, with_goal_depth_input
+    from ovnav.policy.model import with_bump_input, with_goal_depth_input, with_image_regions
 
     model = load_checkpoint(settings["init"]).model
     if settings.get("bump_input") and not model.cfg.bump_input:
         model = with_bump_input(model)
     if settings.get("goal_depth_input") and not model.cfg.goal_depth_input:
         model = with_goal_depth_input(model)
+    if settings.get("image_regions") and not model.cfg.image_regions:
+        model = with_image_regions(model)
     return model
 
 

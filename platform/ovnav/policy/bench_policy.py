@@ -43,7 +43,7 @@ def _episode(model, n: int, t: int, device: torch.device):
     cfg = model.cfg
     g = torch.Generator().manual_seed(0)
     return [x.to(device) for x in (
-        torch.randn(n, t, cfg.image_dim, generator=g),
+        torch.randn(n, t, cfg.image_feature_dim, generator=g),
         nn.functional.normalize(torch.randn(n, cfg.text_dim, generator=g), dim=-1),
         torch.randint(1, cfg.n_actions + 1, (n, t), generator=g),
         (torch.rand(n, t, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).to(torch.uint8),

@@ -92,7 +92,9 @@ def _info(args: argparse.Namespace) -> int:
     }
     if metadata is not None:
         report["metadata"] = metadata
-    lines = [f"{report['config']}: image {config.image_encoder} ({config.image_dim}-d), text {config.text_encoder} "
+    regions = " with regions" if config.image_regions else ""
+    lines = [f"{report['config']}: image {config.image_encoder} ({config.image_feature_dim}-d{regions}), "
+             f"text {config.text_encoder} "
              f"({config.text_dim}-d), d_model {config.d_model}, {config.n_layers} layers x {config.n_heads} heads"]
     lines += [f"  {name:<46} {n:>12,}" for name, n in counts["components"].items()]
     lines += [f"  {'total':<46} {counts['total']:>12,}", f"  {'trainable':<46} {counts['trainable']:>12,}"]

@@ -9,7 +9,7 @@ import json
 from dataclasses import dataclass
 
 from ovnav.errors import UserError
-from ovnav.policy.image_encoder import encoder_spec
+from ovnav.policy.image_encoder import REGION_ENCODERS, REGIONS, encoder_spec
 
 TEXT_DIMS: dict[str, int] = {"minilm": 384, "siglip": 768}
 """Output width of each text encoder of ``ovnav.policy.text_encoder``."""
@@ -37,6 +37,10 @@ class PolicyConfig:
     goal_depth_input: bool = False
     """The step token also gets the goal's distance from the depth image (``ovnav.policy.goal_depth``), added
     through its own Linear (``OVSegDT.goal_depth_embedding``); not in the paper."""
+    image_regions: bool = False
+    """The image input also has the encoder's activations averaged over each quadrant of the frame
+    (``ovnav.policy.image_encoder``, ``REGIONS`` more vectors), added through their own Linear
+    (``OVSegDT.image_region_embedding``); not in the paper. EfficientNet-Lite0 only."""
     mask_px: int = 224
     """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
     mask_stages: tuple[int, ...] = (32, 64, 128, 256)
@@ -66,6 +70,11 @@ class PolicyConfig:
     @property
     def image_dim(self) -> int:
         return encoder_spec(self.image_encoder).dim
+
+    @property
+    def image_feature_dim(self) -> int:
+        """Width of one frame's encoder features: ``image_dim``, times ``1 + REGIONS`` with ``image_regions``."""
+        return self.image_dim * (1 + REGIONS) if self.image_regions else self.image_dim
 
     @property
     def text_dim(self) -> int:
@@ -114,6 +123,9 @@ class PolicyConfig:
             if not ok:
                 raise UserError(f"policy config: {message} (got {self})")
         encoder_spec(self.image_encoder)
+        if self.image_regions and self.image_encoder not in REGION_ENCODERS:
+            raise UserError("policy config: image_regions needs one of the image encoders "
+                            f"{', '.join(REGION_ENCODERS)}, not {self.image_encoder}")
         if self.text_encoder not in TEXT_DIMS:
             raise UserError(f"unknown text encoder '{self.text_encoder}'; choose one of: {', '.join(TEXT_DIMS)}")
         return self

@@ -88,13 +88,16 @@ class EfficientNetLite0(nn.Module):
         self._bn1 = nn.BatchNorm2d(HEAD_CHANNELS, eps=BN_EPS)
         self._fc = nn.Linear(HEAD_CHANNELS, num_classes)
 
-    def features(self, x: torch.Tensor) -> torch.Tensor:
-        """(B, 3, H, W) normalised RGB -> (B, 1280)."""
+    def feature_map(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, 3, H, W) normalised RGB -> (B, 1280, H/32, W/32) head activations."""
         x = F.relu6(self._bn0(self._conv_stem(x)))  # (B, 32, H/2, W/2)
         for block in self._blocks:
             x = block(x)  # ... (B, 320, H/32, W/32)
-        x = F.relu6(self._bn1(self._conv_head(x)))  # (B, 1280, H/32, W/32)
-        return x.mean(dim=(2, 3))
+        return F.relu6(self._bn1(self._conv_head(x)))
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, 3, H, W) normalised RGB -> (B, 1280)."""
+        return self.feature_map(x).mean(dim=(2, 3))
 
     def classify(self, x: torch.Tensor) -> torch.Tensor:
         """(B, 3, H, W) -> (B, 1000) ImageNet logits."""

@@ -5,8 +5,9 @@ the per-environment cache, and returns logits, values and the updated cache, so 
 PyTorch (onnxruntime on the robot computer) carries the cache between calls exactly like
 ``PolicyRunner``. The number of environments N is a dynamic axis.
 
-Inputs:  image_features (N, Di) f32, text (N, Dt) f32, prev_action (N,) i64 (the previous-action token of
-         ``PolicyConfig.step_token``, bump included when the policy takes it), goal_mask (N, 224, 224)
+Inputs:  image_features (N, Di) f32 (Di: ``PolicyConfig.image_feature_dim``, with the region features), text
+         (N, Dt) f32, prev_action (N,) i64 (the previous-action token of ``PolicyConfig.step_token``, bump
+         included when the policy takes it), goal_mask (N, 224, 224)
          f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool,
          and for a policy with the goal-depth input goal_depth_m (N,) f32 (metres, NaN = not seen).
 Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).
@@ -52,7 +53,7 @@ def example_inputs(model: OVSegDT, n_envs: int, steps_done: int = 0, seed: int =
     tokens, token_positions, valid = model.empty_window(n_envs)
     depth = (5.0 * torch.rand(n_envs, generator=g)).index_fill(0, torch.tensor([0]), float("nan"))
     return (
-        torch.randn(n_envs, cfg.image_dim, generator=g),
+        torch.randn(n_envs, cfg.image_feature_dim, generator=g),
         torch.nn.functional.normalize(torch.randn(n_envs, cfg.text_dim, generator=g), dim=-1),
         torch.randint(0, cfg.n_actions + 1, (n_envs,), generator=g),
         (torch.rand(n_envs, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),

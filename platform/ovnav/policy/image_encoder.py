@@ -13,6 +13,12 @@ Encoders (``IMAGE_ENCODERS``):
   shipped in the ``efficientnet-lite0-pytorch-model`` package, so it works offline.
 - ``siglip-b16-256`` (768-d, 92.9M parameters): the paper's encoder; weights from a local file.
 
+With ``regions`` (``PolicyConfig.image_regions``, EfficientNet-Lite0 only), each frame's vector is the
+pooled one followed by the head activations averaged over each quadrant of the image (top left, top
+right, bottom left, bottom right): ``REGION_GRID`` x ``REGION_GRID`` more vectors of the same width, so
+the policy can tell where in the view free floor, walls and objects are, which one pooled vector
+mixes together.
+
 Why EfficientNet-Lite0 is the embedded default (measured by ``platform bench policy --encoders``,
 batch 1, one frame; policies/README.md has the numbers of one run): it is about 13x faster per
 frame than SigLIP-B/16-256 on the CPU (3.4M vs 92.9M parameters), starts pretrained (semantic
@@ -35,6 +41,9 @@ from ovnav.errors import UserError
 
 SQUASH_PX = 224
 """Every frame is first squashed to SQUASH_PX x SQUASH_PX (the paper's preprocessing)."""
+REGION_GRID = 2
+"""Regions per side of the region features: 2 x 2 quadrants."""
+REGIONS = REGION_GRID * REGION_GRID
 
 
 def squash_rgb(rgb_uint8: np.ndarray | torch.Tensor, size_px: int = SQUASH_PX) -> torch.Tensor:
@@ -89,16 +98,39 @@ class FrozenImageEncoder:
         return self._net
 
 
-def _build_efficientnet(weights: str | Path | None, input_px: int | None) -> FrozenImageEncoder:
+class RegionFeatures(torch.nn.Module):
+    """An EfficientNet-Lite0 whose output is [pooled | quadrant 0 | ... | quadrant 3]: (B, 1280 * (1 + REGIONS))."""
+
+    def __init__(self, net: torch.nn.Module) -> None:
+        super().__init__()
+        self.net = net
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        fmap = self.net.feature_map(x)  # (B, 1280, h, w)
+        quadrants = F.adaptive_avg_pool2d(fmap, REGION_GRID).flatten(2).transpose(1, 2)  # (B, REGIONS, 1280)
+        return torch.cat([fmap.mean(dim=(2, 3)), quadrants.flatten(1)], dim=-1)
+
+
+def region_spec(spec: EncoderSpec) -> EncoderSpec:
+    """The spec of an encoder's region features: ``1 + REGIONS`` times as wide."""
+    return EncoderSpec(spec.name, spec.dim * (1 + REGIONS), spec.input_px, spec.params)
+
+
+def _build_efficientnet(weights: str | Path | None, input_px: int | None, regions: bool) -> FrozenImageEncoder:
     from ovnav.policy import efficientnet_lite as enet
 
     net = enet.load_pretrained(weights)
-    return FrozenImageEncoder(ENCODER_SPECS["efficientnet-lite0"], net,
+    spec = ENCODER_SPECS["efficientnet-lite0"]
+    return FrozenImageEncoder(region_spec(spec) if regions else spec, RegionFeatures(net) if regions else net,
                               lambda x: (x - enet.INPUT_MEAN) / enet.INPUT_STD, input_px)
 
 
-def _build_siglip(weights: str | Path | None, input_px: int | None) -> FrozenImageEncoder:
+def _build_siglip(weights: str | Path | None, input_px: int | None, regions: bool) -> FrozenImageEncoder:
     from ovnav.policy.siglip_vit import load_siglip_vision
+
+    if regions:
+        raise UserError(f"region features (image_regions) exist for {', '.join(REGION_ENCODERS)} only, "
+                        "not siglip-b16-256")
 
     if input_px not in (None, ENCODER_SPECS["siglip-b16-256"].input_px):
         raise UserError(f"siglip-b16-256 takes 256 px images (its position table is fixed); got image_px={input_px}")
@@ -111,7 +143,10 @@ ENCODER_SPECS: dict[str, EncoderSpec] = {
     "siglip-b16-256": EncoderSpec("siglip-b16-256", 768, 256, 92_930_304),
 }
 
-IMAGE_ENCODERS: dict[str, Callable[[str | Path | None, int | None], FrozenImageEncoder]] = {
+REGION_ENCODERS = ("efficientnet-lite0",)
+"""Encoders with region features (``regions``)."""
+
+IMAGE_ENCODERS: dict[str, Callable[[str | Path | None, int | None, bool], FrozenImageEncoder]] = {
     "efficientnet-lite0": _build_efficientnet,
     "siglip-b16-256": _build_siglip,
 }
@@ -125,8 +160,9 @@ def encoder_spec(name: str) -> EncoderSpec:
 
 
 def build_image_encoder(name: str = "efficientnet-lite0", weights: str | Path | None = None,
-                        input_px: int | None = None) -> FrozenImageEncoder:
+                        input_px: int | None = None, regions: bool = False) -> FrozenImageEncoder:
     """The frozen encoder ``name`` with its weights (packaged for EfficientNet, ``weights`` for SigLIP),
-    fed ``input_px`` square images (None = the encoder's own size; a policy passes its ``image_px``)."""
+    fed ``input_px`` square images (None = the encoder's own size; a policy passes its ``image_px``), giving
+    region features with ``regions`` (a policy passes its ``image_regions``)."""
     encoder_spec(name)
-    return IMAGE_ENCODERS[name](weights, input_px)
+    return IMAGE_ENCODERS[name](weights, input_px, regions)

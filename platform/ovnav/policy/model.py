@@ -6,6 +6,7 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
       frozen encoder,      precomputed per text,     7 entries (0 = start),          ResNet9-GN on the mask
                                                      (14 with ``bump_input``)
     -> Linear -> 512   (+ Linear(goal-depth features) with ``goal_depth_input``, ``ovnav.policy.goal_depth``)
+                       (+ Linear(quadrant image features) with ``image_regions``, ``ovnav.policy.image_encoder``)
 
 then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
 512-d output: actor Linear -> action logits (categorical), critic Linear -> value, and the auxiliary
@@ -70,6 +71,8 @@ class OVSegDT(nn.Module):
         self.fusion = nn.Linear(cfg.token_dim, cfg.d_model)
         self.goal_depth_embedding = (nn.Linear(goal_depth.FEATURES, cfg.d_model, bias=False) if cfg.goal_depth_input
                                      else None)
+        self.image_region_embedding = (nn.Linear(cfg.image_feature_dim - cfg.image_dim, cfg.d_model, bias=False)
+                                       if cfg.image_regions else None)
         self.transformer = CausalTransformer(cfg.d_model, cfg.n_layers, cfg.n_heads, cfg.mlp_hidden,
                                              cfg.rope_base, cfg.norm_eps)
         self.actor = nn.Linear(cfg.d_model, cfg.n_actions)
@@ -84,7 +87,8 @@ class OVSegDT(nn.Module):
                goal_mask: torch.Tensor, goal_depth_m: torch.Tensor | None = None) -> torch.Tensor:
         """Fuse one step's inputs; every argument has the same leading dims L (e.g. (B, T) or (N,)).
 
-        image_features (*L, Di) float; text (*L, Dt) float; prev_action (*L,) long tokens in
+        image_features (*L, cfg.image_feature_dim) float (Di, or Di * (1 + REGIONS) with ``cfg.image_regions``:
+        the pooled vector first); text (*L, Dt) float; prev_action (*L,) long tokens in
         [0, cfg.prev_embedding_rows) (``PolicyConfig.step_token``); goal_mask (*L, 224, 224) float or uint8;
         goal_depth_m (*L,) float metres, NaN = not seen (``goal_depth.goal_depth_m``), needed exactly when
         ``cfg.goal_depth_input`` -> (*L, C).
@@ -92,10 +96,16 @@ class OVSegDT(nn.Module):
         if (goal_depth_m is None) == self.cfg.goal_depth_input:
             raise UserError("this policy takes the goal-depth input; pass goal_depth_m" if self.cfg.goal_depth_input
                             else "this policy has no goal-depth input; do not pass goal_depth_m")
+        if image_features.shape[-1] != self.cfg.image_feature_dim:
+            raise UserError(f"image features are {image_features.shape[-1]}-d, but this policy takes "
+                            f"{self.cfg.image_feature_dim}-d ({self.cfg.image_encoder}"
+                            f"{' with region features' if self.cfg.image_regions else ''}); build the encoder with "
+                            f"build_image_encoder(..., regions={self.cfg.image_regions})")
         lead = prev_action.shape
         mask_feature = self.goal_mask_encoder(goal_mask.reshape(-1, *goal_mask.shape[-2:]))  # (prod L, 128)
+        di = self.cfg.image_dim
         token = torch.cat([
-            image_features.float(),
+            image_features[..., :di].float(),
             text.float(),
             self.prev_action_embedding(prev_action.long()),
             mask_feature.view(*lead, -1),
@@ -103,6 +113,8 @@ class OVSegDT(nn.Module):
         fused = self.fusion(token)
         if self.goal_depth_embedding is not None:
             fused = fused + self.goal_depth_embedding(goal_depth.goal_depth_features(goal_depth_m))
+        if self.image_region_embedding is not None:
+            fused = fused + self.image_region_embedding(image_features[..., di:].float())
         return fused
 
     def forward(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
@@ -111,7 +123,7 @@ class OVSegDT(nn.Module):
                 goal_depth_m: torch.Tensor | None = None) -> PolicyOutput:
         """A chunk of steps at once (training, or the full-window reference of inference).
 
-        image_features (B, T, Di); text (B, T, Dt) or (B, Dt) (one goal per chunk); prev_action
+        image_features (B, T, cfg.image_feature_dim); text (B, T, Dt) or (B, Dt) (one goal per chunk); prev_action
         (B, T) long; goal_mask (B, T, 224, 224) float/uint8; positions (B, T) long, contiguous per
         episode (the trainer adds a random offset in [0, 500 - T]); valid (B, T) bool, False =
         padding; segment_ids (B, T) long, tokens attend only within their segment (episode);
@@ -150,7 +162,7 @@ class OVSegDT(nn.Module):
         over the cached tokens with their true position ids, causally by position. A pure function
         of its inputs (exported to ONNX as is).
 
-        image_features (N, Di); text (N, Dt); prev_action (N,) long; goal_mask (N, 224, 224);
+        image_features (N, cfg.image_feature_dim); text (N, Dt); prev_action (N,) long; goal_mask (N, 224, 224);
         positions (N,) long = each environment's step index in its episode; tokens, token_positions,
         valid as from ``empty_window`` (valid cleared where a new episode starts); goal_depth_m (N,) (``tokens``).
         Returns logits (N, A), values (N,), tokens, token_positions, valid.
@@ -260,13 +272,25 @@ def with_goal_depth_input(model: OVSegDT) -> OVSegDT:
     return out.to(model.fusion.weight.device)
 
 
+def with_image_regions(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` that also takes the quadrant image features (``PolicyConfig.image_regions``) and computes
+    the same function: its ``image_region_embedding`` starts at zero, so fine-tuning starts from the trained policy."""
+    if model.cfg.image_regions:
+        raise UserError("this policy already takes the region features; fine-tune it without --image-regions")
+    out = OVSegDT(replace(model.cfg, image_regions=True))
+    state = dict(model.state_dict())
+    state["image_region_embedding.weight"] = torch.zeros_like(out.image_region_embedding.weight)
+    out.load_state_dict(state)
+    return out.to(model.fusion.weight.device)
+
+
 def build_policy(cfg: PolicyConfig | str) -> OVSegDT:
     """A randomly initialised network from a config or a preset name (``ovsegdt-siglip``, ``cpu-small`` ...)."""
     return OVSegDT(preset(cfg) if isinstance(cfg, str) else cfg)
 
 
-COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "goal_depth_embedding", "transformer", "actor",
-              "critic", "seg_head")
+COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "goal_depth_embedding", "image_region_embedding",
+              "transformer", "actor", "critic", "seg_head")
 
 
 def parameter_counts(cfg: PolicyConfig | str) -> dict:

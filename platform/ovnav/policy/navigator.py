@@ -48,7 +48,8 @@ class NavigationPolicy:
 
         checkpoint = load_checkpoint(path, device)
         self.config, self.metadata = checkpoint.config, checkpoint.metadata
-        self.encoder = build_image_encoder(self.config.image_encoder, image_weights, self.config.image_px)
+        self.encoder = build_image_encoder(self.config.image_encoder, image_weights, self.config.image_px,
+                                           self.config.image_regions)
         self.runner = PolicyRunner(checkpoint.model, n_envs=1, device=device)
         if temperature < 0:
             raise UserError(f"temperature {temperature}: give 0 (greedy) or a positive temperature")

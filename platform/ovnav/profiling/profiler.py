@@ -106,7 +106,8 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
         torch.set_num_threads(req.threads)
     torch.manual_seed(0)
     policy, policy_source = load_policy(req.policy)
-    encoder, encoder_weights = load_image_encoder(policy.cfg.image_encoder, req.image_weights, policy.cfg.image_px)
+    encoder, encoder_weights = load_image_encoder(policy.cfg.image_encoder, req.image_weights, policy.cfg.image_px,
+                                                  policy.cfg.image_regions)
     step = StepModel(policy, encoder, req.seg, _segmenter(req.seg), req.device, DTYPES[req.dtype], req.cache)
     x = synthetic_inputs(req.camera, policy.cfg.text_dim)
     text = x.text_embedding.to(req.device)

@@ -48,11 +48,12 @@ def load_policy(policy: str) -> tuple[OVSegDT, str]:
     return build_policy(policy).eval(), f"preset {policy} (random weights)"
 
 
-def load_image_encoder(name: str, weights: str | None, input_px: int | None = None) -> tuple[FrozenImageEncoder, str]:
-    """The policy's frozen image encoder; SigLIP without local weights is built with random weights
-    (same architecture and cost), and the report says so."""
+def load_image_encoder(name: str, weights: str | None, input_px: int | None = None,
+                       regions: bool = False) -> tuple[FrozenImageEncoder, str]:
+    """The policy's frozen image encoder (with region features for a policy with ``image_regions``); SigLIP
+    without local weights is built with random weights (same architecture and cost), and the report says so."""
     try:
-        return build_image_encoder(name, weights, input_px), "pretrained"
+        return build_image_encoder(name, weights, input_px, regions), "pretrained"
     except UserError:
         if name != "siglip-b16-256" or weights is not None:
             raise
@@ -131,10 +132,14 @@ class StepModel:
         """The fused step token (1, C); ``goal_depth`` from ``goal_depth`` for a policy with that input."""
         p = self.policy
         prev = torch.zeros(1, dtype=torch.long, device=self.device)
+        di = p.cfg.image_dim
         with self._autocast():
-            token = p.fusion(torch.cat([features, text, p.prev_action_embedding(prev), mask_feature.float()], dim=-1))
+            token = p.fusion(torch.cat([features[:, :di], text, p.prev_action_embedding(prev), mask_feature.float()],
+                                       dim=-1))
             if p.goal_depth_embedding is not None:
                 token = token + p.goal_depth_embedding(goal_depth_features(goal_depth))
+            if p.image_region_embedding is not None:
+                token = token + p.image_region_embedding(features[:, di:])
             return token
 
     @torch.no_grad()
