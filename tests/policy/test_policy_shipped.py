@@ -1,6 +1,6 @@
 """The shipped policy (``policies/ovsegdt``): it loads without unpickling, is the cpu-small network
-with the bump input that its card describes, and is what ``platform run`` and ``platform eval`` use
-when no --policy is given."""
+with the bump, goal-depth and quadrant-image inputs and the 200-step window that its card describes, and is
+what ``platform run`` and ``platform eval`` use when no --policy is given."""
 
 import dataclasses
 import json
@@ -15,11 +15,20 @@ SHIPPED = POLICIES_DIR / DEFAULT_POLICY
 
 def test_shipped_policy_loads_and_has_a_filled_card():
     checkpoint = load_checkpoint(SHIPPED)
-    assert checkpoint.config == dataclasses.replace(preset("cpu-small"), bump_input=True)
+    assert checkpoint.config == dataclasses.replace(preset("cpu-small"), bump_input=True, goal_depth_input=True,
+                                                    image_regions=True, context=200)
     assert checkpoint.metadata["steps"] > 0 and checkpoint.metadata["algorithm"].startswith("ealm")
     card = (SHIPPED / "MODEL_CARD.md").read_text(encoding="utf-8")
     assert "val_unseen" in card and "<" not in card.replace("<=", "").replace("<-", "")  # every field filled
     assert resolve_policy_path(DEFAULT_POLICY) == SHIPPED
+
+
+def test_the_previous_weights_ship_as_ovsegdt_stage7_for_runs_without_depth():
+    checkpoint = load_checkpoint(resolve_policy_path("ovsegdt-stage7"))
+    assert checkpoint.config == dataclasses.replace(preset("cpu-small"), bump_input=True)
+    assert not checkpoint.config.goal_depth_input and checkpoint.metadata["steps"] == 485_600
+    card = (POLICIES_DIR / "ovsegdt-stage7" / "MODEL_CARD.md").read_text(encoding="utf-8")
+    assert "no depth image" in card and "../ovsegdt/MODEL_CARD.md" in card
 
 
 def test_platform_run_drives_with_the_shipped_policy_by_default(tmp_path, capsys):
