@@ -144,7 +144,11 @@ def test_run_gives_a_depth_policy_the_depth_image(tmp_path, capsys):
     assert main(["run", "--backend", "replay", "--log", str(tmp_path / "plain.mcap"), "--policy", str(policy_dir),
                  "--topdown", str(tmp_path / "replay2.png"), "--quiet"]) == 2
     assert "gives no depth image" in capsys.readouterr().err
-    # the shipped robot config retrieves no depth: refused before anything connects, with the fix
-    assert main(["run", "--backend", "real", "--robot-config", str(REPO_ROOT / "robots/create3/robot.toml"), "--policy",
+    # a robot config that retrieves no depth: refused before anything connects, with the fix
+    shipped = (REPO_ROOT / "robots/create3/robot.toml").read_text(encoding="utf-8")
+    assert "\ndepth = true" in shipped  # the shipped policy needs it
+    no_depth = tmp_path / "no_depth.toml"
+    no_depth.write_text(shipped.replace("\ndepth = true", "\ndepth = false"), encoding="utf-8")
+    assert main(["run", "--backend", "real", "--robot-config", str(no_depth), "--policy",
                  str(policy_dir), "--goal", "bed", "--quiet"]) == 2
     assert "depth = true under [zedx]" in capsys.readouterr().err
