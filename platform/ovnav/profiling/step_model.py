@@ -40,12 +40,20 @@ class StepInputs:
 
 
 def load_policy(policy: str) -> tuple[OVSegDT, str]:
-    """A preset name (random weights: latency does not depend on them) or a checkpoint directory."""
-    if Path(policy).exists():
-        from ovnav.policy.checkpoint import load_checkpoint
+    """A preset name (random weights: latency does not depend on them), a checkpoint directory, or the name of
+    a shipped policy under ``policies/`` (``ovsegdt``)."""
+    from ovnav.policy.config import PRESETS
 
-        return load_checkpoint(policy).model, f"checkpoint {policy}"
-    return build_policy(policy).eval(), f"preset {policy} (random weights)"
+    if policy in PRESETS and not Path(policy).exists():
+        return build_policy(policy).eval(), f"preset {policy} (random weights)"
+    from ovnav.paths import resolve_policy_path
+    from ovnav.policy.checkpoint import load_checkpoint
+
+    try:
+        path = resolve_policy_path(policy)
+    except UserError as err:
+        raise UserError(f"{err}; or give a preset: {', '.join(PRESETS)}") from err
+    return load_checkpoint(path).model, f"checkpoint {path}"
 
 
 def load_image_encoder(name: str, weights: str | None, input_px: int | None = None,
