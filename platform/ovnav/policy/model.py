@@ -260,28 +260,30 @@ def with_bump_input(model: OVSegDT) -> OVSegDT:
     return out.to(rows.device)
 
 
+def _with_zero_initialised_input(model: OVSegDT, flag: str, module: str, what: str, option: str) -> OVSegDT:
+    """A copy of ``model`` with the config's ``flag`` set, whose new bias-free Linear ``module`` starts at zero, so
+    it computes the same function; a UserError when the policy already takes ``what``."""
+    if getattr(model.cfg, flag):
+        raise UserError(f"this policy already takes {what}; fine-tune it without {option}")
+    out = OVSegDT(replace(model.cfg, **{flag: True}))
+    state = dict(model.state_dict())
+    state[f"{module}.weight"] = torch.zeros_like(getattr(out, module).weight)
+    out.load_state_dict(state)
+    return out.to(model.fusion.weight.device)
+
+
 def with_goal_depth_input(model: OVSegDT) -> OVSegDT:
     """A copy of ``model`` that also takes the goal depth (``PolicyConfig.goal_depth_input``) and computes the same
     function: its ``goal_depth_embedding`` starts at zero, so fine-tuning starts from the trained policy."""
-    if model.cfg.goal_depth_input:
-        raise UserError("this policy already takes the goal-depth input; fine-tune it without --goal-depth-input")
-    out = OVSegDT(replace(model.cfg, goal_depth_input=True))
-    state = dict(model.state_dict())
-    state["goal_depth_embedding.weight"] = torch.zeros_like(out.goal_depth_embedding.weight)
-    out.load_state_dict(state)
-    return out.to(model.fusion.weight.device)
+    return _with_zero_initialised_input(model, "goal_depth_input", "goal_depth_embedding", "the goal-depth input",
+                                        "--goal-depth-input")
 
 
 def with_image_regions(model: OVSegDT) -> OVSegDT:
     """A copy of ``model`` that also takes the quadrant image features (``PolicyConfig.image_regions``) and computes
     the same function: its ``image_region_embedding`` starts at zero, so fine-tuning starts from the trained policy."""
-    if model.cfg.image_regions:
-        raise UserError("this policy already takes the region features; fine-tune it without --image-regions")
-    out = OVSegDT(replace(model.cfg, image_regions=True))
-    state = dict(model.state_dict())
-    state["image_region_embedding.weight"] = torch.zeros_like(out.image_region_embedding.weight)
-    out.load_state_dict(state)
-    return out.to(model.fusion.weight.device)
+    return _with_zero_initialised_input(model, "image_regions", "image_region_embedding", "the region features",
+                                        "--image-regions")
 
 
 def build_policy(cfg: PolicyConfig | str) -> OVSegDT:
