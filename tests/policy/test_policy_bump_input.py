@@ -10,13 +10,11 @@ import pytest
 import torch
 
 from policy_chunks import random_chunk
-from ovnav.cli import main
+from tiny_finetune import finetune
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
 from ovnav.learning.trainer import param_groups
 from ovnav.learning.update import set_learning_rate
-from ovnav.nav import episodes as episode_io
-from ovnav.nav.generate import GenerateConfig, generate
 from ovnav.policy.checkpoint import load_checkpoint, load_navigation_policy, save_checkpoint
 from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.model import build_policy, with_bump_input
@@ -63,11 +61,7 @@ def test_train_init_with_bump_input(tmp_path):
     assert policy_config_of({"policy": "tiny", "bump_input": True}).bump_input
     assert not policy_config_of({"policy": None, "init": str(path)}).bump_input
 
-    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
-    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
-    assert main(["train", "--algo", "dagger", "--init", str(path), "--bump-input", "--episodes", str(episodes),
-                 "--steps", "8", "--envs", "1", "--rollout-steps", "4", "--in-process", "--image-size", "64x112",
-                 "--no-progress", "--out", str(tmp_path / "run")]) == 0
+    assert finetune(tmp_path, path, "--bump-input") == 0
     trained = load_checkpoint(tmp_path / "run" / "policy")
     assert trained.config.bump_input and trained.model.prev_action_embedding.weight.shape[0] == 14
 

@@ -8,11 +8,10 @@ import pytest
 import torch
 
 from policy_chunks import random_chunk
+from tiny_finetune import finetune
 from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
-from ovnav.nav import episodes as episode_io
-from ovnav.nav.generate import GenerateConfig, generate
 from ovnav.policy.checkpoint import load_checkpoint, save_checkpoint
 from ovnav.policy.config import preset
 from ovnav.policy.model import build_policy
@@ -39,11 +38,7 @@ def test_context_changes_the_window_and_no_weight(tmp_path):
 def test_train_with_context_saves_the_window_and_trains_on_chunks_that_long(tmp_path):
     torch.manual_seed(0)
     path = save_checkpoint(tmp_path / "ckpt", build_policy("tiny"), steps=0)
-    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
-    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
-    assert main(["train", "--algo", "dagger", "--init", str(path), "--context", "6", "--episodes", str(episodes),
-                 "--steps", "16", "--envs", "1", "--rollout-steps", "8", "--in-process", "--image-size", "64x112",
-                 "--no-progress", "--out", str(tmp_path / "run")]) == 0
+    assert finetune(tmp_path, path, "--context", "6", steps=16, rollout_steps=8) == 0
     assert load_checkpoint(tmp_path / "run" / "policy").config.context == 6
     saved = json.loads((tmp_path / "run" / "config.json").read_text())
     assert saved["train"]["context_length"] == 6 and saved["policy_config"]["context"] == 6

@@ -11,11 +11,10 @@ import pytest
 import torch
 
 from policy_chunks import random_chunk
+from tiny_finetune import finetune
 from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
-from ovnav.nav import episodes as episode_io
-from ovnav.nav.generate import GenerateConfig, generate
 from ovnav.paths import REPO_ROOT
 from ovnav.policy.checkpoint import read_config, save_checkpoint
 from ovnav.policy.config import config_from_dict, preset
@@ -86,11 +85,7 @@ def test_train_init_with_goal_depth_input(tmp_path):
     assert network.cfg == config and not network.goal_depth_embedding.weight.any()
     assert policy_config_of({"policy": "tiny", "goal_depth_input": True}).goal_depth_input
 
-    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
-    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
-    assert main(["train", "--algo", "dagger", "--init", str(path), "--goal-depth-input", "--goal-depth-lr-scale", "30",
-                 "--episodes", str(episodes), "--steps", "8", "--envs", "1", "--rollout-steps", "4", "--in-process",
-                 "--image-size", "64x112", "--no-progress", "--out", str(tmp_path / "run")]) == 0
+    assert finetune(tmp_path, path, "--goal-depth-input", "--goal-depth-lr-scale", "30") == 0
     assert read_config(tmp_path / "run" / "policy") == config
 
 

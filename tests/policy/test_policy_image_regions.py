@@ -9,11 +9,9 @@ import pytest
 import torch
 
 from policy_chunks import random_chunk
-from ovnav.cli import main
+from tiny_finetune import finetune
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
-from ovnav.nav import episodes as episode_io
-from ovnav.nav.generate import GenerateConfig, generate
 from ovnav.policy.checkpoint import load_checkpoint, read_config, save_checkpoint
 from ovnav.policy.config import PolicyConfig, preset
 from ovnav.policy.export import check_onnx, export_onnx
@@ -81,11 +79,7 @@ def test_train_init_with_image_regions(tmp_path):
     network = init_network(settings)
     assert network.cfg == config and not network.image_region_embedding.weight.any()
 
-    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
-    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
-    assert main(["train", "--algo", "dagger", "--init", str(path), "--image-regions", "--image-regions-lr-scale", "30",
-                 "--episodes", str(episodes), "--steps", "8", "--envs", "1", "--rollout-steps", "4", "--in-process",
-                 "--image-size", "64x112", "--no-progress", "--out", str(tmp_path / "run")]) == 0
+    assert finetune(tmp_path, path, "--image-regions", "--image-regions-lr-scale", "30") == 0
     assert read_config(tmp_path / "run" / "policy") == config
     trained = load_checkpoint(tmp_path / "run" / "policy").model
     assert trained.image_region_embedding.weight.any()  # the DAgger updates reached the new Linear

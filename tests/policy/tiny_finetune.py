@@ -1,0 +1,17 @@
+"""A short ``platform train --init`` run from a checkpoint, for the tests of options that change its network."""
+
+from pathlib import Path
+
+from ovnav.cli import main
+from ovnav.nav import episodes as episode_io
+from ovnav.nav.generate import GenerateConfig, generate
+
+
+def finetune(tmp_path: Path, init: Path, *options: str, steps: int = 8, rollout_steps: int = 4) -> int:
+    """DAgger from ``init`` with ``options`` on two generated studio episodes, one in-process env at 64 x 112,
+    into ``tmp_path / "run"``; returns the command's exit code."""
+    train = generate(["studio"], GenerateConfig(split="train", n=2, seed=0))
+    episodes = episode_io.save(tmp_path / "train.json.gz", train, "train")
+    return main(["train", "--algo", "dagger", "--init", str(init), *options, "--episodes", str(episodes),
+                 "--steps", str(steps), "--envs", "1", "--rollout-steps", str(rollout_steps), "--in-process",
+                 "--image-size", "64x112", "--no-progress", "--out", str(tmp_path / "run")])
