@@ -112,6 +112,21 @@ def test_checkpoint_policy_replays_a_recording(short_run, tiny_policy_dir, capsy
     assert decision.probs.shape == (4,) and decision.probs.sum() == pytest.approx(1.0, abs=1e-5)
 
 
+def test_a_policy_with_the_visit_input_reads_each_backends_odometry(short_run, tmp_path, capsys):
+    from ovnav.policy.checkpoint import save_checkpoint
+    from ovnav.policy.model import build_policy, with_visit_input
+
+    _, out = short_run
+    policy_dir = save_checkpoint(tmp_path / "visits", with_visit_input(build_policy("tiny")), data="random init")
+    capsys.readouterr()
+    assert main(["run", "--backend", "sim", "--policy", str(policy_dir), "--goal", "bed", "--max-steps", "6",
+                 "--image-size", "90x160", "--quiet", "--json"]) == 0
+    assert sum(g["steps"] for g in json.loads(capsys.readouterr().out)["goals"]) >= 1
+    assert main(["replay", str(out / "short.mcap"), "--policy", str(policy_dir), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["steps"] == report["recorded_steps"]
+
+
 def test_bad_inputs_are_user_errors(tmp_path, capsys):
     assert main(["run", "--backend", "sim", "--policy", "expert", "--goal", "unicorn", "--quiet"]) == 2
     assert "unicorn" in capsys.readouterr().err

@@ -234,3 +234,25 @@ def test_depth_gives_the_goal_distance_and_a_forward_move_shortens_it(two_rooms_
         assert float(goal_depth_m(obs["depth_m"], obs["goal_mask"])[0]) == pytest.approx(near_m - 0.25, abs=0.03)
     finally:
         env.close()
+
+
+def test_visit_codes_follow_the_odometry_keys(tmp_path, embeddings):
+    from ovnav.nav.visits import VisitMemory
+
+    episodes = generate(["studio"], GenerateConfig(split="train", n=1, seed=3, min_distance_m=2.0))
+    env = _env(episode_io.save(tmp_path / "studio.json", episodes, "train"), embeddings, teacher="random")
+    memory = VisitMemory()
+    try:
+        obs, info = env.reset(seed=0)
+        codes, expected = [], []
+        for _ in range(80):
+            assert (obs["odom.x_m"], obs["odom.y_m"], obs["odom.yaw_rad"]) == env.privileged_state().pose
+            codes.append(obs["visits"])
+            expected.append(memory.observe(obs["odom.x_m"], obs["odom.y_m"], obs["odom.yaw_rad"]))
+            action = info["teacher_action"] if info["teacher_action"] != Action.STOP else Action.TURN_LEFT
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        assert codes == expected and codes[0] == 0 and any(codes)  # a random walk comes back
+    finally:
+        env.close()

@@ -10,7 +10,9 @@ float32 (the text encoder's embedding of the goal text, computed once per distin
 ``prev_action`` int (0 at episode start, else action + 1); ``bumped`` int 1 when that action was a
 blocked forward move (what the Create 3's bumper reports), else 0; ``goal_text`` str; ``depth_m`` (H, W)
 float32, metres along the optical axis (the segmentation pass's depth buffer; the far clipping distance where
-nothing is drawn), the same key and units as the robot's ZED X depth (``ovnav.hal``).
+nothing is drawn), the same key and units as the robot's ZED X depth (``ovnav.hal``); ``odom.x_m``, ``odom.y_m``,
+``odom.yaw_rad`` () float64 arrays, the true pose under the robot's odometry keys; ``visits`` int, the step's code in
+``ovnav.nav.visits`` (back where it was, facing where it came from).
 
 Info: ``episode_id``, ``scene``, ``goal_text``, ``step``, ``distance_to_goal_m`` (geodesic to the nearest
 viewpoint), ``success``, ``spl``, ``collisions`` (blocked forward moves so far), ``collided`` (this
@@ -43,6 +45,7 @@ from ovnav.nav.generate import compile_scene, planning_graph, scene_grid, scene_
 from ovnav.nav.geodesic import DistanceField, cells_of_points
 from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
 from ovnav.nav.teachers import SIGHTED_FRACTION, PrivilegedState, Teacher, build_teacher
+from ovnav.nav.visits import CODES as VISIT_CODES, visit_code
 from ovnav.scenes.labels import label_model
 from ovnav.scenes.library import resolve_scene
 from ovnav.scenes.vocabulary import VOCABULARY, category_id
@@ -138,6 +141,10 @@ class ObjectNavEnv(gym.Env):
             "bumped": gym.spaces.Discrete(2),
             "goal_text": gym.spaces.Text(GOAL_TEXT_MAX_CHARS, min_length=1, charset=GOAL_TEXT_CHARSET),
             "depth_m": gym.spaces.Box(0.0, np.inf, (h, w), np.float32),
+            "odom.x_m": gym.spaces.Box(-np.inf, np.inf, (), np.float64),
+            "odom.y_m": gym.spaces.Box(-np.inf, np.inf, (), np.float64),
+            "odom.yaw_rad": gym.spaces.Box(-np.pi, np.pi, (), np.float64),
+            "visits": gym.spaces.Discrete(VISIT_CODES),
         })
         self.action_space = gym.spaces.Discrete(6 if config.look_actions else len(NAV_ACTIONS))
         self.render_mode = "rgb_array"
@@ -339,8 +346,16 @@ class ObjectNavEnv(gym.Env):
             "bumped": int(collided),
             "goal_text": self.episode.goal_text,
             "depth_m": frame.depth_m,
+            **self._odometry(),
         }
         return obs, mask_area_units(int(mask.sum()), *mask.shape, self.config.reward)
+
+    def _odometry(self) -> dict:
+        """The robot's pose as the robot's odometry keys (``ovnav.hal.contract``; in simulation exact) and the
+        step's ``visits`` code against the episode's earlier positions (``ovnav.nav.visits``)."""
+        x, y, yaw = (float(v) for v in self._scene.world.pose())
+        return {"odom.x_m": np.array(x), "odom.y_m": np.array(y), "odom.yaw_rad": np.array(yaw),
+                "visits": visit_code(self.trajectory_xy_m[:-1], x, y, yaw)}
 
     def _info(self, terms, collided: bool = False) -> dict:
         ep = self.episode

@@ -9,6 +9,7 @@ import json
 from dataclasses import dataclass
 
 from ovnav.errors import UserError
+from ovnav.nav.visits import CODES as VISIT_CODES
 from ovnav.policy.image_encoder import REGION_ENCODERS, REGIONS, encoder_spec
 
 TEXT_DIMS: dict[str, int] = {"minilm": 384, "siglip": 768}
@@ -34,6 +35,10 @@ class PolicyConfig:
     bump_input: bool = False
     """The previous-action token also says whether that action was a blocked forward move (the Create 3's
     bump): with it the embedding has a second copy of the vocabulary, rows ``prev_action_tokens`` and up."""
+    visit_input: bool = False
+    """The previous-action token also carries the step's visit code (``ovnav.nav.visits``: back where it was,
+    facing where it came from, from odometry): the embedding holds ``CODES`` copies of the rows above; not in
+    the paper."""
     goal_depth_input: bool = False
     """The step token also gets the goal's distance from the depth image (``ovnav.policy.goal_depth``), added
     through its own Linear (``OVSegDT.goal_depth_embedding``); not in the paper."""
@@ -89,13 +94,20 @@ class PolicyConfig:
 
     @property
     def prev_embedding_rows(self) -> int:
-        """Rows of the previous-action embedding: the vocabulary, twice with ``bump_input``."""
+        """Rows of the previous-action embedding: the vocabulary, twice with ``bump_input``, all that ``CODES``
+        times with ``visit_input``."""
+        return self._bump_rows * (VISIT_CODES if self.visit_input else 1)
+
+    @property
+    def _bump_rows(self) -> int:
         return self.prev_action_tokens * (2 if self.bump_input else 1)
 
-    def step_token(self, prev_action, bumped):
+    def step_token(self, prev_action, bumped, visits=0):
         """The previous-action embedding index of a step (ints or long tensors of one shape): ``prev_action``,
-        plus ``prev_action_tokens`` where ``bumped`` (0/1) with ``bump_input``."""
-        return prev_action + self.prev_action_tokens * bumped if self.bump_input else prev_action
+        plus ``prev_action_tokens`` where ``bumped`` (0/1) with ``bump_input``, plus the bump block's rows times
+        ``visits`` (a code in ``range(ovnav.nav.visits.CODES)``) with ``visit_input``."""
+        token = prev_action + self.prev_action_tokens * bumped if self.bump_input else prev_action
+        return token + self._bump_rows * visits if self.visit_input else token
 
     @property
     def seg_px(self) -> int:

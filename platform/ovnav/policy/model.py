@@ -4,7 +4,8 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
 
     [ image feature (Di) | text-goal embedding (Dt) | previous-action embedding (32) | goal-mask feature (128) ]
       frozen encoder,      precomputed per text,     7 entries (0 = start),          ResNet9-GN on the mask
-                                                     (14 with ``bump_input``)
+                                                     (14 with ``bump_input``, x4 with
+                                                     ``visit_input``, ``ovnav.nav.visits``)
     -> Linear -> 512   (+ Linear(goal-depth features) with ``goal_depth_input``, ``ovnav.policy.goal_depth``)
                        (+ Linear(quadrant image features) with ``image_regions``, ``ovnav.policy.image_encoder``)
 
@@ -250,12 +251,26 @@ def with_bump_input(model: OVSegDT) -> OVSegDT:
     """A copy of ``model`` that also takes the bump (``PolicyConfig.bump_input``) and computes the same function:
     the bumped rows of the previous-action embedding start as copies of the plain ones, so fine-tuning starts
     from the trained policy and learns what a bump changes."""
-    if model.cfg.bump_input:
-        raise UserError("this policy already takes the bump input; fine-tune it without --bump-input")
-    out = OVSegDT(replace(model.cfg, bump_input=True))
+    return _with_copied_prev_action_rows(model, "bump_input", "the bump input", "--bump-input")
+
+
+def with_visit_input(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` that also takes the visit code (``PolicyConfig.visit_input``) and computes the same
+    function: each code's block of previous-action rows starts as a copy of the present rows, so fine-tuning starts
+    from the trained policy and learns what a return changes."""
+    return _with_copied_prev_action_rows(model, "visit_input", "the visit input", "--visit-input")
+
+
+def _with_copied_prev_action_rows(model: OVSegDT, flag: str, what: str, option: str) -> OVSegDT:
+    """A copy of ``model`` with the config's ``flag`` set, whose larger previous-action embedding repeats the present
+    rows (the new token blocks of ``PolicyConfig.step_token`` start equal to block 0); a UserError when the policy
+    already takes ``what``."""
+    if getattr(model.cfg, flag):
+        raise UserError(f"this policy already takes {what}; fine-tune it without {option}")
+    out = OVSegDT(replace(model.cfg, **{flag: True}))
     state = dict(model.state_dict())
     rows = state["prev_action_embedding.weight"]
-    state["prev_action_embedding.weight"] = torch.cat([rows, rows], dim=0)
+    state["prev_action_embedding.weight"] = rows.repeat(out.cfg.prev_embedding_rows // len(rows), 1)
     out.load_state_dict(state)
     return out.to(rows.device)
 

@@ -3,7 +3,9 @@
 Observation (the env's contract): ``rgb`` (H, W, 3) uint8, ``goal_mask`` (H, W) uint8 0/1,
 ``goal_embedding`` (Dt,) float32 from the policy's text encoder, ``prev_action`` int token, and for a
 policy that takes the bump (``PolicyConfig.bump_input``) ``bumped`` 0/1, and for one that takes the goal depth
-(``PolicyConfig.goal_depth_input``) ``depth_m`` (H, W) float32 metres, registered to ``goal_mask``.
+(``PolicyConfig.goal_depth_input``) ``depth_m`` (H, W) float32 metres, registered to ``goal_mask``, and for one
+that takes the visit code (``PolicyConfig.visit_input``) the odometry pose ``odom.x_m``, ``odom.y_m``,
+``odom.yaw_rad`` (the navigator keeps the episode's positions, ``ovnav.nav.visits``).
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
@@ -16,8 +18,12 @@ import torch
 from torch.nn import functional as F
 
 from ovnav.errors import UserError
+from ovnav.nav.visits import VisitMemory
 from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.inference import PolicyRunner
+
+ODOMETRY_KEYS = ("odom.x_m", "odom.y_m", "odom.yaw_rad")
+"""The pose a policy with the visit input reads (``ovnav.hal.contract.ODOMETRY_FEATURES``)."""
 
 
 def squash_mask(mask: np.ndarray | torch.Tensor, size_px: int) -> torch.Tensor:
@@ -55,11 +61,13 @@ class NavigationPolicy:
             raise UserError(f"temperature {temperature}: give 0 (greedy) or a positive temperature")
         self.temperature = temperature
         self._generator = torch.Generator().manual_seed(seed)
+        self._visit_memory = VisitMemory()
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (clears the step cache); with ``seed``, its sampled actions are drawn from it,
         so an episode's draws do not depend on the episodes run before it."""
         self.runner.reset()
+        self._visit_memory.reset()
         if seed is not None:
             self._generator.manual_seed(seed)
 
@@ -75,7 +83,8 @@ class NavigationPolicy:
         if self.config.bump_input and "bumped" not in obs:
             raise UserError("this policy takes the bump input, but the observation has no 'bumped' key; give "
                             "obs['bumped'] = 1 when the previous action was a blocked forward move, else 0")
-        prev = torch.tensor([self.config.step_token(int(obs["prev_action"]), int(obs.get("bumped", 0)))])
+        prev = torch.tensor([self.config.step_token(int(obs["prev_action"]), int(obs.get("bumped", 0)),
+                                                    self._visits(obs))])
         depth = None
         if self.config.goal_depth_input:
             if obs.get("depth_m") is None:
@@ -86,6 +95,16 @@ class NavigationPolicy:
         logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth)
         action = choose_action(logits[0], self.temperature, self._generator)
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
+
+    def _visits(self, obs: dict[str, Any]) -> int:
+        """The step's visit code from the observation's odometry (0 for a policy without the visit input)."""
+        if not self.config.visit_input:
+            return 0
+        missing = [k for k in ODOMETRY_KEYS if obs.get(k) is None]
+        if missing:
+            raise UserError(f"this policy takes the visit input, but the observation has no {', '.join(missing)}; "
+                            "give the odometry pose (metres, radians) as the robot backends and the simulator do")
+        return self._visit_memory.observe(*(float(obs[k]) for k in ODOMETRY_KEYS))
 
     def act(self, obs: dict[str, Any], env: Any = None) -> int:
         """The action index for ``obs`` (``env`` is accepted for the evaluator's interface and unused)."""
