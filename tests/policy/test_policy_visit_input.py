@@ -68,6 +68,22 @@ def test_with_visit_input_starts_as_the_same_function():
         with_visit_input(visiting)
 
 
+def test_the_bump_added_after_the_visit_input_keeps_the_function():
+    torch.manual_seed(0)
+    model = with_visit_input(build_policy("tiny")).eval()
+    with torch.no_grad():
+        model.prev_action_embedding.weight[7:] += torch.randn(21, model.cfg.prev_action_dim)  # codes told apart
+    both = with_bump_input(model).eval()
+    x = random_chunk(model.cfg)
+    codes = torch.randint(0, 4, x["prev_action"].shape)
+    with torch.no_grad():
+        reference = model(**{**x, "prev_action": model.cfg.step_token(x["prev_action"], 0, codes)}, with_seg=False)
+        for bumped in (0, 1):
+            tokens = both.cfg.step_token(x["prev_action"], bumped, codes)
+            torch.testing.assert_close(both(**{**x, "prev_action": tokens}, with_seg=False).logits, reference.logits,
+                                       rtol=0, atol=0)
+
+
 def test_train_init_with_visit_input(tmp_path):
     torch.manual_seed(0)
     path = save_checkpoint(tmp_path / "ckpt", build_policy("tiny"), steps=0)

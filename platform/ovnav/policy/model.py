@@ -25,6 +25,7 @@ import torch
 from torch import nn
 
 from ovnav.errors import UserError
+from ovnav.nav.visits import CODES as VISIT_CODES
 from ovnav.policy import goal_depth
 from ovnav.policy.config import PolicyConfig, preset
 from ovnav.policy.mask_encoder import GoalMaskEncoder
@@ -262,15 +263,19 @@ def with_visit_input(model: OVSegDT) -> OVSegDT:
 
 
 def _with_copied_prev_action_rows(model: OVSegDT, flag: str, what: str, option: str) -> OVSegDT:
-    """A copy of ``model`` with the config's ``flag`` set, whose larger previous-action embedding repeats the present
-    rows (the new token blocks of ``PolicyConfig.step_token`` start equal to block 0); a UserError when the policy
-    already takes ``what``."""
+    """A copy of ``model`` with the config's ``flag`` set, whose larger previous-action embedding gives every token
+    of ``PolicyConfig.step_token`` the row the present network uses for it (which ignores the new input); a
+    UserError when the policy already takes ``what``."""
     if getattr(model.cfg, flag):
         raise UserError(f"this policy already takes {what}; fine-tune it without {option}")
     out = OVSegDT(replace(model.cfg, **{flag: True}))
+    prev, bumped, visits = (g.flatten() for g in torch.meshgrid(
+        torch.arange(model.cfg.prev_action_tokens), torch.arange(2), torch.arange(VISIT_CODES), indexing="ij"))
     state = dict(model.state_dict())
     rows = state["prev_action_embedding.weight"]
-    state["prev_action_embedding.weight"] = rows.repeat(out.cfg.prev_embedding_rows // len(rows), 1)
+    grown = torch.empty(out.cfg.prev_embedding_rows, rows.shape[1], dtype=rows.dtype, device=rows.device)
+    grown[out.cfg.step_token(prev, bumped, visits).to(rows.device)] = rows[model.cfg.step_token(prev, bumped, visits)]
+    state["prev_action_embedding.weight"] = grown
     out.load_state_dict(state)
     return out.to(rows.device)
 
