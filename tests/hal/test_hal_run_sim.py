@@ -120,7 +120,7 @@ def test_a_policy_with_the_visit_input_reads_each_backends_odometry(short_run, t
     policy_dir = save_checkpoint(tmp_path / "visits", with_visit_input(build_policy("tiny")), data="random init")
     capsys.readouterr()
     assert main(["run", "--backend", "sim", "--policy", str(policy_dir), "--goal", "bed", "--max-steps", "6",
-                 "--image-size", "90x160", "--quiet", "--json"]) == 0
+                 "--image-size", "90x160", "--topdown", str(tmp_path / "t.png"), "--quiet", "--json"]) == 0
     assert sum(g["steps"] for g in json.loads(capsys.readouterr().out)["goals"]) >= 1
     assert main(["replay", str(out / "short.mcap"), "--policy", str(policy_dir), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
