@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 import torch
 
-from policy_chunks import random_chunk
+from policy_chunks import navigator_observation, navigator_with_grown_rows, random_chunk
 from tiny_finetune import finetune
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
 from ovnav.nav.visits import AHEAD, HERE, VisitMemory, visit_code
-from ovnav.policy.checkpoint import load_checkpoint, load_navigation_policy, save_checkpoint
+from ovnav.policy.checkpoint import load_checkpoint, save_checkpoint
 from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.model import build_policy, with_bump_input, with_visit_input
 
@@ -100,15 +100,8 @@ def test_train_init_with_visit_input(tmp_path):
 
 
 def test_navigation_policy_reads_the_odometry(tmp_path):
-    torch.manual_seed(0)
-    model = with_visit_input(build_policy("tiny"))
-    with torch.no_grad():
-        model.prev_action_embedding.weight[7:] += 3.0
-    policy = load_navigation_policy(save_checkpoint(tmp_path / "ckpt", model, steps=0), seed=0)
-    rng = np.random.default_rng(0)
-    obs = {"rgb": rng.integers(0, 256, (640, 360, 3), dtype=np.uint8), "goal_mask": np.zeros((640, 360), np.uint8),
-           "goal_embedding": np.full(384, 384 ** -0.5, dtype=np.float32), "prev_action": 2, "goal_text": "sofa",
-           "odom.x_m": 0.0, "odom.y_m": 0.0}
+    policy = navigator_with_grown_rows(tmp_path, with_visit_input)
+    obs = {**navigator_observation(), "odom.x_m": 0.0, "odom.y_m": 0.0}
 
     def second_step(x_m: float, yaw_rad: float) -> np.ndarray:
         policy.reset()
