@@ -1,7 +1,7 @@
 """Teachers: the frontier explorer's field of view and occlusion, the expert (plain, tolerant,
 sighted and view-stop) reaching a goal in the other room of the two-room scene, the forward
 tolerance of a greedy step, the sighted explorer heading for the goal only once it has been in view,
-the view-stop explorer's STOP, and the scanning explorer's one-way turns."""
+the view-stop explorer's STOP, the scanning explorer's one-way turns and the close one's STOP within 0.1 m."""
 
 import math
 
@@ -31,7 +31,7 @@ def test_visible_cells_respect_fov_range_and_walls():
 
 
 @pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted", "expert-view-stop",
-                                     "expert-forward", "expert-scan"])
+                                     "expert-forward", "expert-scan", "expert-scan-close"])
 def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
@@ -50,7 +50,7 @@ def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, tea
         assert info["success"] and info["collisions"] == 0
         assert actions[-1] == Action.STOP and info["spl"] > 0.5
         assert modes[0] == "explore" and modes[-1] == "goal"
-        if teacher == "expert-scan":  # the short way right is one step at most; farther, it scans left
+        if teacher.startswith("expert-scan"):  # the short way right is one step at most; farther, it scans left
             assert not any(modes[i - 1] == modes[i] == "explore" and actions[i - 1] == actions[i] == Action.TURN_RIGHT
                            for i in range(1, len(actions)))
         assert env.teacher.explored.sum() > 0
@@ -140,6 +140,25 @@ def test_tolerant_expert_stops_anywhere_0_2_m_from_a_viewpoint(start_state):
     assert plain.act(near) != Action.STOP  # it STOPs only within 0.1 m
     turned = replace(near, pose=(near.pose[0], near.pose[1], wrap_rad(facing + math.pi / 2)))
     assert tolerant.act(turned) == Action.TURN_RIGHT  # faces the object first
+
+
+def test_close_scanning_expert_drives_on_into_the_region_and_stops_within_0_1_m(start_state):
+    from dataclasses import replace
+
+    from ovnav.nav.teachers import ARRIVED_M, build_teacher, nearest_viewpoint_m
+
+    viewpoint, instance = start_state.viewpoints_xy_m[0], start_state.instance_xy_m[0]
+    away = (viewpoint - instance) / np.linalg.norm(viewpoint - instance)
+    scan, close = build_teacher("expert-scan"), build_teacher("expert-scan-close")
+    for offset_m, close_action in ((0.17, Action.MOVE_FORWARD), (0.06, Action.STOP)):
+        xy = viewpoint + offset_m * away
+        facing = math.atan2(*(instance - xy)[::-1])
+        near = replace(start_state, pose=(float(xy[0]), float(xy[1]), facing), goal_view_fraction=0.05)
+        assert (nearest_viewpoint_m(near) <= ARRIVED_M) == (offset_m < ARRIVED_M)
+        for teacher in (scan, close):
+            teacher.reset(near)
+        assert scan.act(near) == Action.STOP  # anywhere within 0.2 m
+        assert close.act(near) == close_action
 
 
 def test_view_stop_expert_stops_near_a_viewpoint_once_the_goal_shows_however_it_is_turned(start_state):

@@ -300,3 +300,21 @@ class ScanningSightedExplorer(SightedFrontierExplorer):
             forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=TOLERANT_ARRIVED_M,
             scan_turn=Action.TURN_LEFT)):
         super().__init__(seed, config)
+
+
+class CloseScanningExplorer(ScanningSightedExplorer):
+    """The scanning explorer that STOPs only within ``ARRIVED_M`` (0.1 m) of a viewpoint, facing the object.
+
+    With ``TOLERANT_ARRIVED_M`` (0.2 m) its STOP labels fall anywhere from 0 to 0.2 m outside the viewpoint
+    region, and its students STOP a little farther: of the shipped stage 17's 17 failures on val_unseen
+    10-49, three are STOPs 0.28, 0.30 and 0.35 m from a viewpoint, just outside the 0.25 m success radius.
+    Between 0.1 and 0.2 m this one drives on into the region (a 0.25 m step), so the student's STOP
+    labels sit deeper inside the radius.
+    """
+
+    name = "expert-scan-close"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=ARRIVED_M,
+            scan_turn=Action.TURN_LEFT)):
+        super().__init__(seed, config)
