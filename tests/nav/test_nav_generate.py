@@ -70,10 +70,12 @@ def test_shipped_training_episodes_never_use_an_evaluation_or_dev_scene():
     held_out = {e.scene for split in ("val_seen", "val_seen_synonyms", "val_unseen")
                 for e in episode_io.load(folder / f"{split}.json.gz")}
     assert held_out == {"apartment_4", "apartment_5"}
-    train = {name: {e.scene for e in episode_io.load(folder / name)} for name in ("train.json.gz", "train_28.json.gz")}
-    for name, scenes in train.items():
-        assert not scenes & held_out, name
-    assert len(train["train.json.gz"]) == 4 and len(train["train_28.json.gz"]) == 28
+    train = {name: {e.scene for e in episode_io.load(folder / name)}
+             for name in ("train.json.gz", "train_28.json.gz", "train_60.json.gz")}
     dev = episode_io.load(folder / "dev_unseen.json.gz")
+    for name, scenes in train.items():
+        assert not scenes & (held_out | {e.scene for e in dev}), name
+    assert [len(train[f"{name}.json.gz"]) for name in ("train", "train_28", "train_60")] == [4, 28, 60]
+    assert train["train_28.json.gz"] < train["train_60.json.gz"]
     assert {e.scene for e in dev} == {f"dev/apartment_{seed}" for seed in range(30, 34)}
     assert {e.split for e in dev} == {"val_unseen"} and len(dev) == 40

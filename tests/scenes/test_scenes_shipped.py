@@ -48,9 +48,10 @@ def test_shipped_apartments_are_the_generator_output(seed):
 
 
 def test_training_only_apartments_are_generator_output_and_go_by_their_name_under_scenes():
-    """'platform scenes generate --seed N --out scenes/train' for N in 6..29."""
-    assert [p.stem for p in TRAIN_ONLY] == [f"apartment_{seed}" for seed in range(6, 30)]
-    for path in (TRAIN_ONLY[0], TRAIN_ONLY[-1]):  # all 24 would take about 35 s
+    """'platform scenes generate --seed N --out scenes/train' for N in 6..29 and 34..65 (30..33 are dev)."""
+    seeds = [*range(6, 30), *range(34, 66)]
+    assert [p.stem for p in TRAIN_ONLY] == [f"apartment_{seed}" for seed in seeds]
+    for path in (TRAIN_ONLY[0], TRAIN_ONLY[23], TRAIN_ONLY[-1]):  # all 56 would take about 80 s
         scene = generate(int(path.stem.split("_")[1]))
         assert path.read_bytes() == scene.xml
         for relative, data in scene.files.items():
