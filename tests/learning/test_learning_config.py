@@ -52,3 +52,13 @@ def test_resume_keeps_saved_values_and_applies_only_given_options(tmp_path):
     assert resumed.algo == "ppo" and resumed.ppo_epochs == 3 and resumed.total_steps == 999
     assert saved["episodes"] == "x.json"
     assert load_config(tmp_path / "config.json")[0] == first
+
+
+def test_a_resumed_run_keeps_the_command_that_started_it():
+    started = train_cli.run_commands({}, False, ["platform", "train", "--lr", "1e-4"])
+    assert started == {"command": ["platform", "train", "--lr", "1e-4"], "resumed_with": []}
+    once = train_cli.run_commands(started, True, ["platform", "train", "--resume", "--steps", "56000"])
+    twice = train_cli.run_commands(once, True, ["platform", "train", "--resume"])
+    assert twice == {"command": ["platform", "train", "--lr", "1e-4"],
+                     "resumed_with": [["platform", "train", "--resume", "--steps", "56000"],
+                                      ["platform", "train", "--resume"]]}

@@ -7,7 +7,8 @@
                                                              # fine-tune on predicted masks (GT still drives
                                                              # r_sem and L_seg; the mask encoder is frozen)
 
-The run directory holds ``config.json`` (the resolved config), ``metrics.csv`` and TensorBoard
+The run directory holds ``config.json`` (the resolved config, the command that started the run and each
+``--resume`` command since), ``metrics.csv`` and TensorBoard
 events (``tb/``), ``checkpoint.pt`` (every --checkpoint-every updates and at exit, atomic) and, at
 the end, ``policy/`` (safetensors weights + config, loadable by ``platform eval --policy``).
 SIGINT/SIGTERM save and exit; a SIGKILL loses at most --checkpoint-every updates. A signal sent to
@@ -123,6 +124,13 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
     return config, settings
 
 
+def run_commands(settings: dict, resume: bool, argv: list[str]) -> dict:
+    """The config's ``command`` (what started the run) and ``resumed_with`` (each ``--resume`` command since)."""
+    if not resume or "command" not in settings:
+        return {"command": argv, "resumed_with": []}
+    return {"command": settings["command"], "resumed_with": [*settings.get("resumed_with", []), argv]}
+
+
 def env_wrapper(settings: dict):
     """The picklable per-env wrapper of a run's predicted-mask and lighting settings (None: plain envs)."""
     if settings.get("segmenter") in (None, "gt") and settings.get("lighting_seed") is None:
@@ -224,7 +232,7 @@ def run(args: argparse.Namespace) -> int:
         if ctx.is_main:
             save_config(config, args.out / CONFIG_JSON, {
                 **settings, "policy_config": agent.policy_config.to_dict(), "world_size": ctx.world_size,
-                "ealm_lambda_mode": config.ealm_lambda_mode, "command": sys.argv})
+                "ealm_lambda_mode": config.ealm_lambda_mode, **run_commands(settings, args.resume, sys.argv)})
         size = settings.get("image_size_px")
         env_config = env_config_for(episodes, settings["camera"], tuple(size) if size else None, settings["teacher"],
                                     agent.policy_config.text_encoder)
