@@ -1,7 +1,8 @@
 """Teachers: the frontier explorer's field of view and occlusion, the expert (plain, tolerant,
 sighted and view-stop) reaching a goal in the other room of the two-room scene, the forward
 tolerance of a greedy step, the sighted explorer heading for the goal only once it has been in view,
-the view-stop explorer's STOP, the scanning explorer's one-way turns and the close one's STOP within 0.1 m."""
+the view-stop explorer's STOP, the scanning explorer's one-way turns, the close one's STOP within 0.1 m
+and the inner one's goal a step inside the viewpoint region."""
 
 import math
 
@@ -31,7 +32,8 @@ def test_visible_cells_respect_fov_range_and_walls():
 
 
 @pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted", "expert-view-stop",
-                                     "expert-forward", "expert-scan", "expert-scan-close"])
+                                     "expert-forward", "expert-scan", "expert-scan-close",
+                                     "expert-scan-inner"])
 def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
@@ -159,6 +161,47 @@ def test_close_scanning_expert_drives_on_into_the_region_and_stops_within_0_1_m(
             teacher.reset(near)
         assert scan.act(near) == Action.STOP  # anywhere within 0.2 m
         assert close.act(near) == close_action
+
+
+def test_inner_viewpoints_keep_cells_a_margin_inside_the_region_and_every_instances_deepest():
+    from ovnav.nav.frontier import inner_viewpoints_xy_m
+    from ovnav.scenes.occupancy import OccupancyGrid
+
+    navigable = np.ones((20, 40), bool)
+    grid = OccupancyGrid(origin_xy_m=np.zeros(2), resolution_m=0.05, free=navigable, navigable=navigable)
+    band = np.array([grid.cell_to_world(r, c) for r in range(20) for c in range(10)])  # columns 0-9
+    speck = np.array([grid.cell_to_world(10, c) for c in (30, 31)])  # two cells in open space
+    inner = inner_viewpoints_xy_m(grid, (band, speck), margin_m=0.25)
+    cols = np.array([grid.world_to_cell(*xy)[1] for xy in inner])
+    # column c of the band lies (10 - c) cells from column 10, the nearest navigable non-viewpoint cell
+    assert sorted(set(cols[cols < 10])) == [0, 1, 2, 3, 4, 5]
+    assert len(cols[cols < 10]) == 6 * 20
+    assert sorted(cols[cols >= 10]) == [30, 31]  # 0.05 m deep at most: the speck keeps its deepest cells
+    assert inner_viewpoints_xy_m(grid, (band, speck), margin_m=0.0).shape == (202, 2)
+
+
+def test_inner_scanning_expert_drives_past_the_region_edge_and_stops_inside(start_state):
+    from dataclasses import replace
+
+    from ovnav.nav.frontier import INNER_MARGIN_M, inner_viewpoints_xy_m
+    from ovnav.nav.teachers import ARRIVED_M, build_teacher, nearest_viewpoint_m
+
+    state = start_state
+    inner_xy = inner_viewpoints_xy_m(state.grid, state.episode.goal_set.viewpoints_xy_m, INNER_MARGIN_M)
+    edge = np.array([all(np.hypot(*(inner_xy - xy).T) > 0.2) for xy in state.viewpoints_xy_m])
+    assert edge.any() and (~edge).any()
+    close, inner = build_teacher("expert-scan-close"), build_teacher("expert-scan-inner")
+    for xy, expect_stop in ((state.viewpoints_xy_m[edge][0], False), (inner_xy[0], True)):
+        to_instances = state.instance_xy_m - xy
+        nearest = to_instances[int(np.argmin((to_instances ** 2).sum(axis=1)))]
+        near = replace(state, pose=(float(xy[0]), float(xy[1]), math.atan2(nearest[1], nearest[0])),
+                       goal_view_fraction=0.05)
+        assert nearest_viewpoint_m(near) <= ARRIVED_M
+        for teacher in (close, inner):
+            teacher.reset(near)
+        assert close.act(near) == Action.STOP  # any viewpoint, the edge too
+        assert (inner.act(near) == Action.STOP) == expect_stop
+    assert inner.inner_state(state).planning_field.at(*inner_xy[0]) == 0.0
 
 
 def test_view_stop_expert_stops_near_a_viewpoint_once_the_goal_shows_however_it_is_turned(start_state):

@@ -13,12 +13,13 @@ the choice of where to look is limited by what has been seen.
 """
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
 
-from ovnav.nav.geodesic import DistanceField
+from ovnav.nav.geodesic import DistanceField, cells_of_points
 from ovnav.nav.teachers import (
     ARRIVED_M,
     FORWARD_TOLERANT_DEG,
@@ -318,3 +319,75 @@ class CloseScanningExplorer(ScanningSightedExplorer):
             forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=ARRIVED_M,
             scan_turn=Action.TURN_LEFT)):
         super().__init__(seed, config)
+
+
+INNER_MARGIN_M = 0.25
+"""``InnerScanningExplorer`` heads for viewpoints at least this far inside the viewpoint region (one forward step)."""
+
+
+def inner_viewpoints_xy_m(grid, instances_xy_m: Sequence[np.ndarray], margin_m: float) -> np.ndarray:
+    """(M, 2) the goal viewpoints whose cell centres lie at least ``margin_m`` from every navigable cell
+    that is no viewpoint (of any goal instance): the inside of the viewpoint region.
+
+    ``instances_xy_m``: per instance an (N_i, 2) array of viewpoints (``GoalSet.viewpoints_xy_m``).
+    An instance whose viewpoints all lie shallower keeps its deepest ones, so every instance stays a goal.
+    """
+    cells = [np.array(cells_of_points(grid, xy), int).reshape(-1, 2) for xy in instances_xy_m]
+    region = np.zeros(grid.navigable.shape, bool)
+    for c in cells:
+        region[c[:, 0], c[:, 1]] = True
+    outside = grid.navigable & ~region
+    if not outside.any():
+        return np.concatenate([np.asarray(xy, np.float64).reshape(-1, 2) for xy in instances_xy_m])
+    depth_m = ndimage.distance_transform_edt(~outside) * grid.resolution_m
+    kept = []
+    for xy, c in zip(instances_xy_m, cells):
+        if len(c) == 0:
+            continue
+        depth = depth_m[c[:, 0], c[:, 1]]
+        kept.append(np.asarray(xy, np.float64).reshape(-1, 2)[depth >= min(margin_m, float(depth.max()))])
+    return np.concatenate(kept)
+
+
+class InnerScanningExplorer(CloseScanningExplorer):
+    """The close scanning explorer whose goal is the inside of the viewpoint region: it plans to, and
+    STOPs within ``ARRIVED_M`` of, only the viewpoints ``INNER_MARGIN_M`` or more from the region's edge
+    (``inner_viewpoints_xy_m``).
+
+    The other explorers descend the goal field to the nearest viewpoint, which lies on the region's
+    edge, so every STOP label is at most 0.1 m inside it and a student that STOPs one step early fails:
+    with the close explorer's labels, 5 of stage 26's 21 failures on val_unseen 50-99 are STOPs
+    0.30-0.62 m from a viewpoint. This one's STOPs leave a step of slack before the 0.25 m success radius.
+    Success is still judged on every viewpoint.
+    """
+
+    name = "expert-scan-inner"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=ARRIVED_M,
+            scan_turn=Action.TURN_LEFT), margin_m: float = INNER_MARGIN_M):
+        super().__init__(seed, config)
+        self.margin_m = margin_m
+        self._goal_key: str | None = None
+        self._goal: dict = {}
+
+    def inner_state(self, state: PrivilegedState) -> PrivilegedState:
+        """``state`` with the inner viewpoints and their geodesic and planning fields (computed once per goal set)."""
+        goal_set = state.episode.goal_set
+        if self._goal_key != goal_set.key:
+            xy = inner_viewpoints_xy_m(state.grid, goal_set.viewpoints_xy_m, self.margin_m)
+            cells = cells_of_points(state.grid, xy)
+            self._goal = {"viewpoints_xy_m": xy,
+                          "goal_field": DistanceField(state.grid, state.graph.distance_field(cells)),
+                          "planning_field": DistanceField(state.grid, state.planning_graph.distance_field(cells))}
+            self._goal_key = goal_set.key
+        return replace(state, **self._goal)
+
+    def reset(self, state: PrivilegedState) -> None:
+        super().reset(self.inner_state(state))
+
+    def act(self, state: PrivilegedState) -> Action:
+        return super().act(self.inner_state(state))
+
+    def set_state(self, saved: dict, state: PrivilegedState) -> None:
+        super().set_state(saved, self.inner_state(state))
