@@ -63,7 +63,7 @@ def test_cli_generate_and_disjoint_scenes(two_rooms, tmp_path, capsys):
     assert not (tmp_path / "val.json").exists()
 
 
-def test_shipped_training_episodes_never_use_an_evaluation_or_dev_scene():
+def test_shipped_training_episodes_never_use_an_evaluation_dev_or_test_scene():
     from ovnav.paths import SCENES_DIR
 
     folder = SCENES_DIR / "episodes"
@@ -73,9 +73,12 @@ def test_shipped_training_episodes_never_use_an_evaluation_or_dev_scene():
     train = {name: {e.scene for e in episode_io.load(folder / name)}
              for name in ("train.json.gz", "train_28.json.gz", "train_60.json.gz")}
     dev = episode_io.load(folder / "dev_unseen.json.gz")
+    test = episode_io.load(folder / "test_unseen.json.gz")
     for name, scenes in train.items():
-        assert not scenes & (held_out | {e.scene for e in dev}), name
+        assert not scenes & (held_out | {e.scene for e in dev} | {e.scene for e in test}), name
     assert [len(train[f"{name}.json.gz"]) for name in ("train", "train_28", "train_60")] == [4, 28, 60]
     assert train["train_28.json.gz"] < train["train_60.json.gz"]
     assert {e.scene for e in dev} == {f"dev/apartment_{seed}" for seed in range(30, 34)}
     assert {e.split for e in dev} == {"val_unseen"} and len(dev) == 40
+    assert {e.scene for e in test} == {f"test/apartment_{seed}" for seed in range(66, 72)}
+    assert {e.split for e in test} == {"val_unseen"} and len(test) == 80
