@@ -31,13 +31,16 @@ def test_the_previous_weights_ship_as_ovsegdt_stage7_for_runs_without_depth():
     assert "no depth image" in card and "../ovsegdt/MODEL_CARD.md" in card
 
 
-def test_the_stage29_candidate_ships_as_the_same_network_beside_the_default():
-    checkpoint = load_checkpoint(resolve_policy_path("ovsegdt-stage29"))
-    assert checkpoint.config == load_checkpoint(SHIPPED).config and checkpoint.metadata["steps"] == 57_600
-    assert "expert-scan-inner" in checkpoint.metadata["data"]
-    card = (POLICIES_DIR / "ovsegdt-stage29" / "MODEL_CARD.md").read_text(encoding="utf-8")
-    assert "not the default" in card and "../ovsegdt/MODEL_CARD.md" in card
-    assert resolve_policy_path(DEFAULT_POLICY) != resolve_policy_path("ovsegdt-stage29")
+def test_the_previous_default_ships_as_ovsegdt_stage17_the_same_network_before_stages_28_29():
+    checkpoint = load_checkpoint(resolve_policy_path("ovsegdt-stage17"))
+    shipped = load_checkpoint(SHIPPED)
+    assert checkpoint.config == shipped.config
+    assert checkpoint.metadata["steps"] == 760_000 and shipped.metadata["steps"] == 817_600
+    assert [stage["stage"] for stage in shipped.metadata["stages"]][-3:] == [17, 28, 29]
+    assert "expert-scan-inner" in shipped.metadata["data"] and "expert-scan-inner" not in checkpoint.metadata["data"]
+    card = (POLICIES_DIR / "ovsegdt-stage17" / "MODEL_CARD.md").read_text(encoding="utf-8")
+    assert "the default until session 23" in card and "../ovsegdt/MODEL_CARD.md" in card
+    assert resolve_policy_path(DEFAULT_POLICY) != resolve_policy_path("ovsegdt-stage17")
 
 
 def test_platform_run_drives_with_the_shipped_policy_by_default(tmp_path, capsys):
