@@ -12,8 +12,6 @@ from ovnav.scenes.library import resolve_scene, shipped_names, shipped_scenes
 
 SCENES = shipped_scenes()
 TRAIN_ONLY = sorted((SCENES_DIR / "train").glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
-DEV_ONLY = sorted((SCENES_DIR / "dev").glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
-TEST_ONLY = sorted((SCENES_DIR / "test").glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
 
 
 def test_shipped_scenes_exist():
@@ -65,26 +63,18 @@ def test_training_only_apartments_are_generator_output_and_go_by_their_name_unde
         resolve_scene("../scenes/apartment_0")
 
 
-def test_dev_apartments_are_generator_output_and_go_by_their_name_under_scenes():
-    """'platform scenes generate --seed N --out scenes/dev' for N in 30..33 (model selection only)."""
-    assert [p.stem for p in DEV_ONLY] == [f"apartment_{seed}" for seed in range(30, 34)]
-    scene = generate(30)
-    assert DEV_ONLY[0].read_bytes() == scene.xml
+@pytest.mark.parametrize("folder, seeds", [("dev", range(30, 34)), ("test", range(66, 72))])
+def test_dev_and_test_apartments_are_generator_output_and_go_by_their_name_under_scenes(folder, seeds):
+    """'platform scenes generate --seed N --out scenes/dev' for N in 30..33 (model selection only) and
+    '--out scenes/test' for N in 66..71 (a final check only)."""
+    paths = sorted((SCENES_DIR / folder).glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
+    assert [p.stem for p in paths] == [f"apartment_{seed}" for seed in seeds]
+    scene = generate(seeds[0])
+    assert paths[0].read_bytes() == scene.xml
     for relative, data in scene.files.items():
-        assert (DEV_ONLY[0].parent / relative).read_bytes() == data
-    assert resolve_scene("dev/apartment_30") == DEV_ONLY[0]
-    assert not any(name.startswith("dev") for name in shipped_names())
-
-
-def test_test_apartments_are_generator_output_and_go_by_their_name_under_scenes():
-    """'platform scenes generate --seed N --out scenes/test' for N in 66..71 (a final check only)."""
-    assert [p.stem for p in TEST_ONLY] == [f"apartment_{seed}" for seed in range(66, 72)]
-    scene = generate(71)
-    assert TEST_ONLY[-1].read_bytes() == scene.xml
-    for relative, data in scene.files.items():
-        assert (TEST_ONLY[-1].parent / relative).read_bytes() == data
-    assert resolve_scene("test/apartment_66") == TEST_ONLY[0]
-    assert not any(name.startswith("test") for name in shipped_names())
+        assert (paths[0].parent / relative).read_bytes() == data
+    assert resolve_scene(f"{folder}/apartment_{seeds[0]}") == paths[0]
+    assert not any(name.startswith(folder) for name in shipped_names())
 
 
 def test_resolve_scene_by_name_and_path():
