@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "episodes": "ovnav.nav.episodes_cli",
     "eval": "ovnav.nav.eval_cli",
     "compare": "ovnav.nav.compare_cli",
+    "stop-sweep": "ovnav.nav.stop_sweep_cli",
     "policy": "ovnav.policy.cli",
     "train": "ovnav.learning.train_cli",
     "plot": "ovnav.learning.plot_cli",

@@ -95,3 +95,26 @@ def test_fast_exact_step_equals_the_window_step_before_and_after_the_slide():
             b, vb, *both = model.step_exact_fast(*args, *both)
             worst = max(worst, float((a - b).abs().max()), float((va - vb).abs().max()))
     assert worst <= 1e-4
+
+
+def test_a_stop_logit_offset_raises_stop_by_exactly_that_in_every_step_path(tmp_path):
+    from ovnav.policy.checkpoint import load_checkpoint, save_checkpoint
+    from ovnav.policy.model import with_stop_logit_offset
+
+    model = _model()
+    raised = with_stop_logit_offset(model, 1.25).eval()
+    assert raised.cfg.stop_logit_offset == 1.25 and "action_logit_offset" not in raised.state_dict()
+    image, text, prev, mask = _episode(model, 1, 5, seed=4)
+    shift = torch.tensor([1.25, 0.0, 0.0, 0.0])
+    reloaded = load_checkpoint(save_checkpoint(tmp_path / "raised", raised)).model
+    for mode in ("window", "kv"):
+        runners = [PolicyRunner(m, 1, mode=mode) for m in (model, raised, reloaded)]
+        for t in range(5):
+            (base, v0), (up, v1), (again, _) = (r.act(image[:, t], text, prev[:, t], mask[:, t]) for r in runners)
+            assert torch.allclose(up - base, shift.expand_as(up), atol=1e-6) and torch.equal(v0, v1)
+            assert torch.equal(up, again)
+    full = raised(image, text, prev, mask, torch.arange(5)[None], with_seg=False).logits
+    plain = model(image, text, prev, mask, torch.arange(5)[None], with_seg=False).logits
+    assert torch.allclose(full - plain, shift.expand_as(full), atol=1e-6)
+    with pytest.raises(UserError, match="stop_logit_offset"):
+        with_stop_logit_offset(model, float("nan"))

@@ -382,6 +382,11 @@ class ObjectNavEnv(gym.Env):
             info["teacher_action"] = int(self.teacher.act(self.privileged_state()))
         return info
 
+    def stop_would_succeed(self) -> bool:
+        """Whether a STOP from the current pose would be a success (within the radius of a goal viewpoint)."""
+        x, y, _ = self._scene.world.pose()
+        return metrics.is_success(True, (x, y), self._viewpoints)
+
     def privileged_state(self) -> PrivilegedState:
         """Ground truth for teachers: true pose, grid, goal field, viewpoints, instance centres."""
         return PrivilegedState(

@@ -20,6 +20,7 @@ from ovnav.nav.action_audit import summarise_audit
 from ovnav.nav.env import EnvConfig
 from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
+from ovnav.nav.stop_offset import OFFSETS, parse_offsets, sweep, sweep_table
 from ovnav.paths import DEFAULT_POLICY
 from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
@@ -54,6 +55,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--audit-teacher", default=None, metavar="TEACHER",
                         help="have this teacher (expert, expert-tolerant, shortest-path) label every state the "
                              "policy acts in, and count its labels against the actions taken")
+    parser.add_argument("--stop-margins", action="store_true",
+                        help="a greedy checkpoint: also score what it would do with its STOP logit raised by each "
+                             "--stop-offsets value, from this one run (exact; ovnav.nav.stop_offset), and keep the "
+                             "steps this needs in the JSON records ('platform stop-sweep' pools such files)")
+    parser.add_argument("--stop-offsets", default=",".join(f"{o:g}" for o in OFFSETS), metavar="B,B,...",
+                        help="the STOP logit offsets --stop-margins scores")
     add_segmenter_arguments(parser)
 
 
@@ -92,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         episodes = episodes[: args.n]
     seeds = list(range(max(1, args.seeds)))
     temperature = temperature_from_args(args)
+    offsets = parse_offsets(args.stop_offsets) if args.stop_margins else None
     config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps,
                        text_encoder=args.text_encoder, image_size_px=parse_image_size(args.image_size),
                        teacher=args.audit_teacher)
@@ -99,9 +107,13 @@ def run(args: argparse.Namespace) -> int:
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
                           wrap=functools.partial(wrap_from_args, args=args), workers=args.workers,
-                          temperature=temperature)
+                          temperature=temperature, stop_margins=args.stop_margins)
     summary = summarise(result.results)
     print(table(summary))
+    if offsets is not None:
+        summary["stop_sweep"] = sweep(result.results, offsets)
+        print("\nwith STOP's logit raised by each offset (exact for this greedy run):\n"
+              + sweep_table(summary["stop_sweep"]))
     if result.seg_metrics is not None:
         summary["segmentation"] = result.seg_metrics.summary()
         seg = summary["segmentation"]

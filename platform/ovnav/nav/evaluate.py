@@ -19,6 +19,7 @@ from ovnav.nav.action_audit import new_matrix
 from ovnav.nav.env import EnvConfig, ObjectNavEnv
 from ovnav.nav.episodes import Episode
 from ovnav.nav.metrics import EpisodeResult
+from ovnav.nav.stop_offset import StopCandidates, stop_margin
 from ovnav.nav.teachers import TEACHERS, build_teacher
 from ovnav.paths import resolve_policy_path
 
@@ -80,16 +81,25 @@ class EvalRun:
     """Per-frame segmentation metrics (``ovnav.perception.metrics``) when masks were predicted."""
 
 
-def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, index: int) -> EpisodeResult:
+def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, index: int,
+                stop_margins: bool = False) -> EpisodeResult:
     """One episode; when the env has a teacher (``EnvConfig.teacher``), its label of every state the
-    policy acts in is counted against the action taken (``EpisodeResult.action_audit``)."""
+    policy acts in is counted against the action taken (``EpisodeResult.action_audit``). ``stop_margins``:
+    a checkpoint's STOP margins are kept where a raised STOP logit could first win
+    (``EpisodeResult.stop_candidates``, ``ovnav.nav.stop_offset``)."""
     episode_seed = seed * 1_000_003 + index
     obs, info = env.reset(seed=episode_seed, options={"episode_id": episode.episode_id})
     policy.reset(episode_seed)
     audit = new_matrix(env.action_space.n) if "teacher_action" in info else None
+    candidates = StopCandidates() if stop_margins else None
     terminated = truncated = False
     while not (terminated or truncated):
-        action = policy.act(obs, env)
+        if candidates is None:
+            action = policy.act(obs, env)
+        else:
+            action, probs, _ = policy.decide(obs)
+            candidates.observe(info["step"], stop_margin(probs), env.unwrapped.stop_would_succeed(), info["path_m"],
+                               info["collisions"], info["distance_to_goal_m"])
         if audit is not None:
             audit[info["teacher_action"], action] += 1
         obs, _, terminated, truncated, info = env.step(action)
@@ -100,13 +110,14 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
         geodesic_distance_m=episode.geodesic_distance_m, final_distance_m=float(info["distance_to_goal_m"]),
         seed=seed, stopped=bool(terminated), closest_distance_m=float(info["closest_distance_m"]),
         goal_first_seen_step=info["goal_first_seen_step"], action_audit=None if audit is None else audit.tolist(),
+        stop_candidates=None if candidates is None else candidates.rows,
     )
 
 
 def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds: list[int],
              pictures: int = 0, progress: Callable[[], None] | None = None,
              wrap: Callable[[ObjectNavEnv], Any] | None = None, workers: int = 1,
-             temperature: float = 0.0) -> EvalRun:
+             temperature: float = 0.0, stop_margins: bool = False) -> EvalRun:
     """Run every episode once per seed; keep the trajectories of the first ``pictures`` episodes.
 
     ``wrap`` turns the env into the one the policy sees (e.g. predicted goal masks,
@@ -115,16 +126,21 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     every episode keeps its reset seed, which also seeds a sampling checkpoint's draws, so checkpoints
     (greedy or sampled), the expert and shortest path give the same records, while the random
     teacher's and a wrapper's random draws come from other streams. ``temperature`` > 0: checkpoints
-    draw their actions instead of taking the argmax."""
+    draw their actions instead of taking the argmax. ``stop_margins``: keep a greedy checkpoint's
+    ``EpisodeResult.stop_candidates`` (``ovnav.nav.stop_offset``)."""
     ordered = sorted(episodes, key=lambda e: e.scene)
     pictured = {e.episode_id for e in episodes[:pictures]}
     first = load_policy(policy_spec, seeds[0], temperature)
+    if stop_margins and (temperature > 0 or not hasattr(first, "decide")):
+        raise UserError(f"STOP margins replay only a greedy checkpoint's episodes; {policy_spec} is "
+                        f"{'sampled' if temperature > 0 else 'a teacher'} (drop --sample/--temperature, or "
+                        "give a checkpoint)")
     trained_with = getattr(getattr(first, "config", None), "text_encoder", None)
     if trained_with and trained_with != config.text_encoder:
         config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects
     if workers > 1:
         return _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictured, progress, wrap,
-                                    workers)
+                                    workers, stop_margins)
     run = EvalRun()
     base = ObjectNavEnv(config, episodes=ordered)
     env = wrap(base) if wrap is not None else base
@@ -132,7 +148,7 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
         for seed in seeds:
             policy = first if seed == seeds[0] else load_policy(policy_spec, seed, temperature)
             for index, episode in enumerate(ordered):
-                run.results.append(run_episode(env, policy, episode, seed, index))
+                run.results.append(run_episode(env, policy, episode, seed, index, stop_margins))
                 if seed == seeds[0] and episode.episode_id in pictured:
                     run.trajectories[episode.episode_id] = {
                         "scene": episode.scene,
@@ -152,13 +168,13 @@ _WORKER: dict[str, Any] = {}
 
 
 def _start_worker(config: EnvConfig, ordered: list[Episode], policy_spec: str, temperature: float, wrap,
-                  threads: int) -> None:
+                  threads: int, stop_margins: bool) -> None:
     import torch
 
     torch.set_num_threads(threads)
     base = ObjectNavEnv(config, episodes=ordered)
     _WORKER.update(base=base, env=wrap(base) if wrap is not None else base, policy_spec=policy_spec,
-                   temperature=temperature, policies={}, ordered=ordered)
+                   temperature=temperature, policies={}, ordered=ordered, stop_margins=stop_margins)
 
 
 def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | None, Any]:
@@ -170,7 +186,7 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
     env, base, episode = w["env"], w["base"], w["ordered"][index]
     if hasattr(env, "seg_metrics"):
         env.seg_metrics = type(env.seg_metrics)()
-    result = run_episode(env, w["policies"][seed], episode, seed, index)
+    result = run_episode(env, w["policies"][seed], episode, seed, index, w["stop_margins"])
     trajectory = None
     if keep_trajectory:
         trajectory = {"scene": episode.scene, "path_xy_m": np.array(base.trajectory_xy_m),
@@ -179,7 +195,7 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
 
 
 def _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictured, progress, wrap,
-                         workers) -> EvalRun:
+                         workers, stop_margins) -> EvalRun:
     import multiprocessing as mp
     import os
 
@@ -188,7 +204,8 @@ def _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictu
     threads = max(1, (os.cpu_count() or 1) // workers)
     run = EvalRun()
     with mp.get_context("spawn").Pool(workers, _start_worker,
-                                       (config, ordered, policy_spec, temperature, wrap, threads)) as pool:
+                                       (config, ordered, policy_spec, temperature, wrap, threads,
+                                        stop_margins)) as pool:
         for (seed, index, _), (result, trajectory, seg) in zip(tasks, pool.imap(_worker_episode, tasks)):
             run.results.append(result)
             if trajectory is not None:

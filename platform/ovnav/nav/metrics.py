@@ -8,7 +8,7 @@ forward moves the world reported as blocked.
 
 import math
 from collections import defaultdict
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -62,12 +62,25 @@ class EpisodeResult:
     action_audit: list[list[int]] | None = None
     """(A, A) counts, row = a teacher's label, column = the action taken (``ovnav.nav.action_audit``);
     None unless the evaluation audited the policy."""
+    stop_candidates: list[list[float]] | None = None
+    """The steps at which a raised STOP logit could first win (``ovnav.nav.stop_offset.StopCandidates``);
+    None unless the evaluation recorded STOP margins."""
 
     def to_dict(self) -> dict[str, Any]:
         record = asdict(self)
-        if record["action_audit"] is None:
-            del record["action_audit"]
+        for optional in ("action_audit", "stop_candidates"):
+            if record[optional] is None:
+                del record[optional]
         return record
+
+    @classmethod
+    def from_dict(cls, record: dict[str, Any]) -> "EpisodeResult":
+        """The inverse of ``to_dict`` (a JSON record: a null ``final_distance_m`` is ``inf``)."""
+        names = {f.name for f in fields(cls)}
+        values = {k: v for k, v in record.items() if k in names}
+        if values.get("final_distance_m", 0.0) is None:
+            values["final_distance_m"] = math.inf
+        return cls(**values)
 
 
 def _mean_std(values: list[float]) -> dict[str, float]:

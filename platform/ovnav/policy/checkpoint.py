@@ -54,6 +54,10 @@ def git_commit(repo: Path = REPO_ROOT) -> str:
     return head + ("-dirty" if dirty else "")
 
 
+GENERATED_METADATA = ("format_version", "commit", "created_utc", "torch", "parameters")
+"""The metadata keys ``save_checkpoint`` writes itself (the rest come from its caller)."""
+
+
 def save_checkpoint(path: str | Path, model: OVSegDT, steps: int = 0, data: str = "", **extra) -> Path:
     """Write ``model`` to the directory ``path`` (replacing an existing checkpoint atomically).
 

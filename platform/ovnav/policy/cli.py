@@ -45,6 +45,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                          help="one non-negative weight per checkpoint (default: equal)")
     average.add_argument("--out", required=True, help="policy directory to write")
     average.add_argument("--json", action="store_true", help="print JSON")
+    stop = sub.add_parser("stop-offset", help="a copy of a checkpoint with its STOP logit raised by a fixed offset "
+                                              "(choose it with 'platform eval --stop-margins')")
+    stop.add_argument("checkpoint", help="policy checkpoint directory")
+    stop.add_argument("--offset", type=float, required=True,
+                      help="added to the actor's STOP logit (replaces the checkpoint's own offset; 0 removes it)")
+    stop.add_argument("--out", required=True, help="policy directory to write")
+    stop.add_argument("--json", action="store_true", help="print JSON")
 
 
 def _source(parser: argparse.ArgumentParser) -> None:
@@ -146,6 +153,22 @@ def _average(args: argparse.Namespace) -> int:
     return 0
 
 
+def _stop_offset(args: argparse.Namespace) -> int:
+    from ovnav.policy.checkpoint import GENERATED_METADATA, load_checkpoint, save_checkpoint
+    from ovnav.policy.model import with_stop_logit_offset
+
+    source = load_checkpoint(args.checkpoint)
+    model = with_stop_logit_offset(source.model, args.offset)  # validates the offset through the config
+    kept = {k: v for k, v in source.metadata.items() if k not in GENERATED_METADATA}
+    history = [*kept.pop("stop_logit_offsets", []), {"offset": args.offset, "from": str(source.path),
+                                                      "previous": source.config.stop_logit_offset,
+                                                      "commit": source.metadata.get("commit")}]
+    path = save_checkpoint(args.out, model, **kept, stop_logit_offsets=history)
+    emit({"checkpoint": path, "stop_logit_offset": args.offset}, args.json,
+         f"wrote {path}: the weights of {source.path} with STOP's logit raised by {args.offset:g}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     return {"info": _info, "init": _init, "export": _export, "from-run": _from_run,
-            "average": _average}[args.action](args)
+            "average": _average, "stop-offset": _stop_offset}[args.action](args)

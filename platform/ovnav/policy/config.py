@@ -6,6 +6,7 @@ Image and text feature widths are not free parameters: they follow from the chos
 
 import dataclasses
 import json
+import math
 from dataclasses import dataclass
 
 from ovnav.errors import UserError
@@ -46,6 +47,9 @@ class PolicyConfig:
     """The image input also has the encoder's activations averaged over each quadrant of the frame
     (``ovnav.policy.image_encoder``, ``REGIONS`` more vectors), added through their own Linear
     (``OVSegDT.image_region_embedding``); not in the paper. EfficientNet-Lite0 only."""
+    stop_logit_offset: float = 0.0
+    """Added to the actor's STOP logit (action 0): a STOP threshold set after training from one greedy evaluation
+    (``platform eval --stop-margins``, ``platform policy stop-offset``); 0 in the paper."""
     mask_px: int = 224
     """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
     mask_stages: tuple[int, ...] = (32, 64, 128, 256)
@@ -130,6 +134,7 @@ class PolicyConfig:
              "seg_channels must be even widths"),
             (0.0 <= self.seg_importance <= 1.0 and self.seg_oversample >= 1.0,
              "seg_importance must lie in [0, 1] and seg_oversample be >= 1"),
+            (math.isfinite(self.stop_logit_offset), "stop_logit_offset must be a finite number"),
         ]
         for ok, message in checks:
             if not ok:

@@ -80,6 +80,9 @@ class OVSegDT(nn.Module):
         self.actor = nn.Linear(cfg.d_model, cfg.n_actions)
         self.critic = nn.Linear(cfg.d_model, 1)
         self.seg_head = SegmentationHead(cfg.d_model, cfg.seg_channels)
+        offset = torch.zeros(cfg.n_actions)
+        offset[0] = cfg.stop_logit_offset
+        self.register_buffer("action_logit_offset", offset, persistent=False)  # (A,), not in the weight file
         nn.init.orthogonal_(self.actor.weight, gain=0.01)
         nn.init.zeros_(self.actor.bias)
         nn.init.orthogonal_(self.critic.weight, gain=1.0)
@@ -138,7 +141,11 @@ class OVSegDT(nn.Module):
         allowed = attention_allowed(positions, self.cfg.context, valid, segment_ids)
         hidden = self.transformer(x, positions.long(), allowed)  # (B, T, C)
         seg = self.seg_logits(hidden) if with_seg else None
-        return PolicyOutput(self.actor(hidden), self.critic(hidden)[..., 0], hidden, seg)
+        return PolicyOutput(self.action_logits(hidden), self.critic(hidden)[..., 0], hidden, seg)
+
+    def action_logits(self, hidden: torch.Tensor) -> torch.Tensor:
+        """(*L, C) -> (*L, A): the actor, with ``cfg.stop_logit_offset`` added to STOP's logit."""
+        return self.actor(hidden) + self.action_logit_offset
 
     def seg_logits(self, hidden: torch.Tensor) -> torch.Tensor:
         """(*L, C) -> (*L, 64, 64) goal-mask logits."""
@@ -178,7 +185,7 @@ class OVSegDT(nn.Module):
         positions = positions.long()
         tokens, token_positions, valid = self._write_window(x, positions, tokens, token_positions, valid)
         h = self._window_hidden(positions, tokens, token_positions, valid)
-        return self.actor(h), self.critic(h)[:, 0], tokens, token_positions, valid
+        return self.action_logits(h), self.critic(h)[:, 0], tokens, token_positions, valid
 
     def _write_window(self, x: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
                       token_positions: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
@@ -221,7 +228,7 @@ class OVSegDT(nn.Module):
         if slid.numel():
             window_hidden = self._window_hidden(positions[slid], tokens[slid], token_positions[slid], valid[slid])
             hidden = hidden.index_copy(0, slid, window_hidden)
-        return (self.actor(hidden), self.critic(hidden)[:, 0], tokens, token_positions, valid,
+        return (self.action_logits(hidden), self.critic(hidden)[:, 0], tokens, token_positions, valid,
                 k_cache, v_cache, kv_valid)
 
     def empty_kv_cache(self, n_envs: int, device: torch.device | str = "cpu",
@@ -245,7 +252,7 @@ class OVSegDT(nn.Module):
         """
         x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (N, C)
         hidden, k_cache, v_cache, valid = self.transformer.step(x, positions.long(), k_cache, v_cache, valid)
-        return self.actor(hidden), self.critic(hidden)[:, 0], k_cache, v_cache, valid
+        return self.action_logits(hidden), self.critic(hidden)[:, 0], k_cache, v_cache, valid
 
 
 def with_bump_input(model: OVSegDT) -> OVSegDT:
@@ -336,3 +343,11 @@ def parameter_counts(cfg: PolicyConfig | str) -> dict:
         "frozen": image,
         "total": trainable + image,
     }
+
+
+def with_stop_logit_offset(model: OVSegDT, offset: float) -> OVSegDT:
+    """A copy of ``model`` with the same weights whose STOP logit is ``offset`` above the actor's
+    (``PolicyConfig.stop_logit_offset`` set to ``offset``, replacing the model's own)."""
+    out = OVSegDT(replace(model.cfg, stop_logit_offset=float(offset)))
+    out.load_state_dict(model.state_dict())
+    return out.to(model.fusion.weight.device).train(model.training)

@@ -164,12 +164,12 @@ class StepModel:
                 logits, _, *self.cache = self.policy.step_token(token, positions, *self.cache)
                 return logits
             hidden, *self.cache = self.policy.transformer.step(token, positions, *self.cache)
-            return self.policy.actor(hidden)
+            return self.policy.action_logits(hidden)
 
     @torch.no_grad()
     def heads(self, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         with self._autocast():
-            return self.policy.actor(hidden), self.policy.critic(hidden)
+            return self.policy.action_logits(hidden), self.policy.critic(hidden)
 
     def step(self, x: StepInputs) -> int:
         """The whole step: frame and goal in, action out."""

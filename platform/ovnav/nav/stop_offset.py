@@ -1,0 +1,96 @@
+"""What a greedy checkpoint would score with its STOP logit raised by ``b``, for every ``b`` >= 0, from one run.
+
+Raising STOP's logit by ``b`` changes a greedy policy's choice only to STOP, so the episode is the recorded
+one up to the first step whose STOP margin (the best other action's log-probability minus STOP's) is at most
+``b``, and ends there with a STOP. Only the steps that set a new lowest margin can be that first step, so an
+episode keeps just those (``StopCandidates``); ``at_offset`` replays the end of the episode for one ``b`` and
+``sweep`` summarises a run for several. A policy then takes the chosen offset through its config
+(``PolicyConfig.stop_logit_offset``, ``platform policy stop-offset``). Exact for greedy runs only: with
+``--sample`` or an env whose randomness depends on the steps taken, raising the logit changes more than the end.
+"""
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ovnav.errors import UserError
+from ovnav.nav import metrics
+from ovnav.nav.metrics import EpisodeResult
+
+OFFSETS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)
+"""The offsets ``platform eval --stop-margins`` summarises by default."""
+
+
+def stop_margin(probs: np.ndarray) -> float:
+    """(A,) action probabilities, STOP first -> log p(best other action) - log p(STOP); <= 0 where STOP wins."""
+    logp = np.log(np.maximum(np.asarray(probs, np.float64), 1e-300))
+    return float(np.max(logp[1:]) - logp[0])
+
+
+@dataclass
+class StopCandidates:
+    """The steps of one episode at which a raised STOP logit could first win, as rows
+    ``[step, margin, stop_would_succeed, path_m, collisions, distance_to_goal_m]`` (step counts from 0 and is the
+    number of actions taken before it; the margins strictly fall down the rows)."""
+
+    rows: list[list[float]] = field(default_factory=list)
+
+    def observe(self, step: int, margin: float, stop_would_succeed: bool, path_m: float, collisions: int,
+                distance_to_goal_m: float) -> None:
+        """A step about to act: kept when its margin is below every earlier one."""
+        if not self.rows or margin < self.rows[-1][1]:
+            self.rows.append([step, margin, bool(stop_would_succeed), path_m, collisions, distance_to_goal_m])
+
+
+def at_offset(result: EpisodeResult, offset: float) -> EpisodeResult:
+    """The record of the episode ``result`` (a greedy run with ``stop_candidates``) had STOP's logit been ``offset``
+    higher."""
+    if result.stop_candidates is None:
+        raise UserError(f"episode {result.episode_id} has no stop candidates; evaluate with --stop-margins")
+    if offset < 0:
+        raise UserError(f"STOP logit offset {offset}: only offsets >= 0 replay exactly")
+    row = next((r for r in result.stop_candidates if r[1] <= offset), None)  # argmax ties go to STOP (index 0)
+    if row is None:
+        return result
+    step, _, success, path_m, collisions, distance_m = row
+    seen = result.goal_first_seen_step
+    return replace(result, success=bool(success), spl=metrics.spl(bool(success), result.geodesic_distance_m, path_m),
+                   steps=int(step) + 1, path_m=float(path_m), collisions=int(collisions), stopped=True,
+                   final_distance_m=float(distance_m), closest_distance_m=None,
+                   goal_first_seen_step=seen if seen is not None and seen <= step else None)
+
+
+def sweep(results: list[EpisodeResult], offsets: tuple[float, ...] = OFFSETS) -> list[dict[str, Any]]:
+    """Per offset: ``{"offset", "sr", "spl", "collisions", "outcomes"}`` over ``results`` (SR/SPL/collisions as
+    the means of ``metrics.summarise``)."""
+    rows = []
+    for offset in offsets:
+        summary = metrics.summarise([at_offset(r, offset) for r in results])
+        rows.append({"offset": offset, **{k: summary[k]["mean"] for k in ("sr", "spl", "collisions")},
+                     "outcomes": summary["outcomes"]})
+    return rows
+
+
+def sweep_table(rows: list[dict[str, Any]]) -> str:
+    """The rows of ``sweep`` as a text table."""
+    lines = ["STOP offset     SR    SPL  coll.  success  stop-outside  timeout-seen  timeout-unseen"]
+    for row in rows:
+        o = row["outcomes"]
+        lines.append(f"{row['offset']:>11.2f} {row['sr']:6.3f} {row['spl']:6.3f} {row['collisions']:6.2f} "
+                     f"{o['success']:8d} {o['stopped_outside_radius']:13d} {o['timed_out_after_seeing_goal']:13d} "
+                     f"{o['timed_out_goal_never_seen']:15d}")
+    return "\n".join(lines)
+
+
+def parse_offsets(text: str) -> tuple[float, ...]:
+    """``"0,0.5,1"`` -> (0.0, 0.5, 1.0); each offset finite and >= 0."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise UserError(f"STOP offsets {text!r}: give comma-separated numbers, e.g. 0,0.5,1") from None
+    bad = [v for v in values if not math.isfinite(v) or v < 0]
+    if bad:
+        raise UserError(f"STOP offsets {text!r}: {bad[0]} is not a finite offset >= 0")
+    return values
