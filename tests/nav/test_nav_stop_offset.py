@@ -45,11 +45,15 @@ def test_an_offset_ends_the_episode_with_a_stop_at_the_first_candidate_it_reache
     early = at_offset(recorded, 2.0)  # a tie goes to STOP, as the argmax does
     assert (early.success, early.spl, early.steps, early.stopped, early.goal_first_seen_step) == (False, 0.0, 31,
                                                                                                 True, None)
-    rows = sweep([recorded, _result(rows, episode_id="e1", goal_first_seen_step=None)], (0.0, 1.0, 2.0))
-    assert [r["sr"] for r in rows] == [0.0, 1.0, 0.0]
-    first = rows[0]["outcomes"]
+    swept = sweep([recorded, _result(rows, episode_id="e1", goal_first_seen_step=None)], (0.0, 1.0, 2.0))
+    assert [r["sr"] for r in swept] == [0.0, 1.0, 0.0]
+    first = swept[0]["outcomes"]
     assert first["timed_out_after_seeing_goal"] == 1 and first["timed_out_goal_never_seen"] == 1
-    assert rows[2]["outcomes"]["stopped_outside_radius"] == 2
+    assert swept[2]["outcomes"]["stopped_outside_radius"] == 2
+    stopped = _result(rows[:2] + [[60, -0.3, True, 3.0, 2, 0.2]], success=True, spl=2.0 / 3.0, steps=61,
+                      stopped=True, path_m=3.0, collisions=2, final_distance_m=0.2, closest_distance_m=0.1)
+    assert at_offset(stopped, 1.0) == stopped  # its own STOP: the record, closest distance and all
+    assert at_offset(stopped, 2.0).steps == 31
     with pytest.raises(UserError, match="offsets >= 0"):
         at_offset(recorded, -0.1)
     with pytest.raises(UserError, match="--stop-margins"):

@@ -52,8 +52,8 @@ def at_offset(result: EpisodeResult, offset: float) -> EpisodeResult:
     if offset < 0:
         raise UserError(f"STOP logit offset {offset}: only offsets >= 0 replay exactly")
     row = next((r for r in result.stop_candidates if r[1] <= offset), None)  # argmax ties go to STOP (index 0)
-    if row is None:
-        return result
+    if row is None or (result.stopped and row[0] == result.steps - 1):
+        return result  # the recorded episode, or the STOP it ended with anyway
     step, _, success, path_m, collisions, distance_m = row
     seen = result.goal_first_seen_step
     return replace(result, success=bool(success), spl=metrics.spl(bool(success), result.geodesic_distance_m, path_m),

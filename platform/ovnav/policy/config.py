@@ -49,7 +49,8 @@ class PolicyConfig:
     (``OVSegDT.image_region_embedding``); not in the paper. EfficientNet-Lite0 only."""
     stop_logit_offset: float = 0.0
     """Added to the actor's STOP logit (action 0): a STOP threshold set after training from one greedy evaluation
-    (``platform eval --stop-margins``, ``platform policy stop-offset``); 0 in the paper."""
+    (``platform eval --stop-margins``, ``platform policy stop-offset``); 0 in the paper. Training from such a
+    checkpoint keeps it, and the actor's own bias then learns around it."""
     mask_px: int = 224
     """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
     mask_stages: tuple[int, ...] = (32, 64, 128, 256)
