@@ -97,8 +97,12 @@ def test_a_checkpoint_with_the_offset_set_ends_its_episodes_where_the_sweep_said
         assert (g.steps, g.success, g.stopped, g.collisions) == (e.steps, e.success, e.stopped, e.collisions)
         assert g.path_m == pytest.approx(e.path_m) and g.spl == pytest.approx(e.spl)
     capsys.readouterr()
-    assert main(["stop-sweep", str(recorded), str(recorded), "--offsets", f"0,{offset}"]) == 0
+    pooled = tmp_path / "sweep.json"
+    assert main(["stop-sweep", str(recorded), str(recorded), "--offsets", f"0,{offset}", "--json", str(pooled)]) == 0
     assert "4 episodes from 2 records" in capsys.readouterr().out
+    rows = json.loads(pooled.read_text())["rows"]
+    assert [r["offset"] for r in rows] == [0.0, offset]
+    assert rows[1]["sr"] == pytest.approx(sum(e.success for e in expected) / 2)
     assert main(["stop-sweep", str(out)]) == 2
     assert "--stop-margins" in capsys.readouterr().err
     assert main(["eval", "--policy", "expert", "--episodes", str(path), "--n", "1", "--stop-margins", "--quiet"]) == 2

@@ -31,14 +31,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", dest="json_out", default=None, help="write the comparison here")
 
 
-def load_record(path: str | Path) -> dict[tuple[str, int], dict[str, Any]]:
-    """(episode_id, seed) -> that episode's record, from a ``platform eval --json`` file."""
+def read_eval_file(path: str | Path) -> dict[str, Any]:
+    """The document of a ``platform eval --json`` file, with a non-empty ``episodes`` list."""
     doc = read_json_file(path, f"no such file; write it with 'platform eval ... --json {path}'")
     episodes = doc.get("episodes") if isinstance(doc, dict) else None
     if not isinstance(episodes, list) or not episodes:
         raise UserError(f"{path}: no 'episodes' list; pass a file written by 'platform eval --json'")
+    return doc
+
+
+def load_record(path: str | Path) -> dict[tuple[str, int], dict[str, Any]]:
+    """(episode_id, seed) -> that episode's record, from a ``platform eval --json`` file."""
     records = {}
-    for i, episode in enumerate(episodes):
+    for i, episode in enumerate(read_eval_file(path)["episodes"]):
         missing = {"episode_id", "seed", "success", "spl", "collisions"} - set(episode)
         if missing:
             raise UserError(f"{path}: episodes[{i}] lacks {', '.join(sorted(missing))}")

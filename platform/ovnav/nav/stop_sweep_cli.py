@@ -11,8 +11,10 @@ episodes you are free to tune on, then set it with ``platform policy stop-offset
 import argparse
 from pathlib import Path
 
-from ovnav.console import read_json_file, to_json
+from ovnav.atomic_io import write_text_atomic
+from ovnav.console import to_json
 from ovnav.errors import UserError
+from ovnav.nav.compare_cli import read_eval_file
 from ovnav.nav.metrics import EpisodeResult
 from ovnav.nav.stop_offset import OFFSETS, parse_offsets, sweep, sweep_table
 
@@ -26,10 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def load_results(path: str | Path) -> tuple[str, list[EpisodeResult]]:
     """(the checkpoint it evaluated, its episode results) from a ``platform eval --stop-margins --json`` file."""
-    doc = read_json_file(path, f"no such file; write it with 'platform eval ... --stop-margins --json {path}'")
-    episodes = doc.get("episodes") if isinstance(doc, dict) else None
-    if not isinstance(episodes, list) or not episodes:
-        raise UserError(f"{path}: no 'episodes' list; pass a file written by 'platform eval --json'")
+    doc = read_eval_file(path)
+    episodes = doc["episodes"]
     if doc.get("sample") or any("stop_candidates" not in e for e in episodes):
         raise UserError(f"{path}: its episodes have no STOP margins; rerun 'platform eval' greedily with "
                         "--stop-margins")
@@ -49,11 +49,7 @@ def run(args: argparse.Namespace) -> int:
     rows = sweep(results, offsets)
     print(f"{policies[0]}: {len(results)} episodes from {len(loaded)} records\n" + sweep_table(rows))
     if args.json_out:
-        out = Path(args.json_out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(out.name + ".tmp")
-        tmp.write_text(to_json({"policy": policies[0], "records": [str(p) for p in args.records],
-                                "episodes": len(results), "rows": rows}))
-        tmp.replace(out)
+        out = write_text_atomic(args.json_out, to_json({"policy": policies[0], "records": list(args.records),
+                                                        "episodes": len(results), "rows": rows}))
         print(f"wrote {out}")
     return 0
