@@ -3,7 +3,7 @@
 Per frame (``frame_inputs``, once, stored in the rollout): the frozen encoder's features (N, Di),
 the goal mask squashed to ``mask_px`` x ``mask_px`` uint8 by the deployed policy's
 ``squash_mask`` (max pooling: small far objects survive), the goal embedding (N, Dt) and the previous-action
-token (``PolicyConfig.step_token``: with the bump and the visit code when the network takes them), and for a
+token (``PolicyConfig.step_token``: with the bump, the visit and the turn codes when the network takes them), and for a
 network with the
 goal-depth input the goal's distance (``ovnav.policy.goal_depth``) from the frame's depth under its mask.
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
@@ -62,7 +62,8 @@ class OVSegDTAgent:
             "text": torch.as_tensor(np.asarray(obs["goal_embedding"]), dtype=torch.float32),
             "prev_action": cfg.step_token(torch.as_tensor(np.asarray(obs["prev_action"]), dtype=torch.long),
                                           torch.as_tensor(np.asarray(obs["bumped"]), dtype=torch.long),
-                                          torch.as_tensor(np.asarray(obs["visits"]), dtype=torch.long)),
+                                          torch.as_tensor(np.asarray(obs["visits"]), dtype=torch.long),
+                                          torch.as_tensor(np.asarray(obs["turns"]), dtype=torch.long)),
         }
         if cfg.goal_depth_input:
             inputs["goal_depth_m"] = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))

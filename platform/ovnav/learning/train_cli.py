@@ -61,6 +61,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the network also takes the step's visit code from odometry (back where it was? facing "
                              "where it came from? not in the paper; ovnav.nav.visits); with --init, the checkpoint's "
                              "network gains that input and starts computing the same function")
+    parser.add_argument("--turn-input", action="store_true",
+                        help="the network also takes the step's turn code (how many turns since it last moved forward? "
+                             "not in the paper; ovnav.nav.turns); with --init, the checkpoint's network gains that "
+                             "input and starts computing the same function")
     parser.add_argument("--goal-depth-input", action="store_true",
                         help="the network also takes the goal's distance from the depth image (not in the paper; "
                              "ovnav.policy.goal_depth); with --init, the checkpoint's network gains that input and "
@@ -112,6 +116,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "init": str(args.init) if args.init else None,
         "bump_input": bool(args.bump_input),
         "visit_input": bool(args.visit_input),
+        "turn_input": bool(args.turn_input),
         "goal_depth_input": bool(args.goal_depth_input),
         "image_regions": bool(args.image_regions),
         "context": args.context,
@@ -148,9 +153,9 @@ def env_wrapper(settings: dict):
 
 def policy_config_of(settings: dict):
     """The network to train: the saved one on --resume, else the --init checkpoint's (a --config
-    given with it must agree), else the --config preset; with --bump-input / --visit-input / --goal-depth-input /
-    --image-regions, that network taking the bump / the visit code / the goal depth / the quadrant features; with
-    --context, attending to that many steps."""
+    given with it must agree), else the --config preset; with --bump-input / --visit-input / --turn-input /
+    --goal-depth-input / --image-regions, that network taking the bump / the visit code / the turn code / the goal
+    depth / the quadrant features; with --context, attending to that many steps."""
     from dataclasses import replace
 
     from ovnav.policy.checkpoint import load_checkpoint
@@ -158,7 +163,7 @@ def policy_config_of(settings: dict):
 
     if settings.get("policy_config"):
         return config_from_dict(settings["policy_config"], source="the run's config.json")
-    added = {name: True for name in ("bump_input", "visit_input", "goal_depth_input", "image_regions")
+    added = {name: True for name in ("bump_input", "visit_input", "turn_input", "goal_depth_input", "image_regions")
              if settings.get(name)}
     if settings.get("context"):
         added["context"] = int(settings["context"])
@@ -172,16 +177,20 @@ def policy_config_of(settings: dict):
 
 
 def init_network(settings: dict):
-    """The --init checkpoint's network, given the bump, visit, goal-depth and region inputs when the run asks for
-    them (``with_bump_input``, ``with_visit_input``, ``with_goal_depth_input``, ``with_image_regions``)."""
+    """The --init checkpoint's network, given the bump, visit, turn, goal-depth and region inputs when the run asks
+    for them (``with_bump_input``, ``with_visit_input``, ``with_turn_input``, ``with_goal_depth_input``,
+    ``with_image_regions``)."""
     from ovnav.policy.checkpoint import load_checkpoint
-    from ovnav.policy.model import with_bump_input, with_goal_depth_input, with_image_regions, with_visit_input
+    from ovnav.policy.model import (with_bump_input, with_goal_depth_input, with_image_regions, with_turn_input,
+                                    with_visit_input)
 
     model = load_checkpoint(settings["init"]).model
     if settings.get("bump_input") and not model.cfg.bump_input:
         model = with_bump_input(model)
     if settings.get("visit_input") and not model.cfg.visit_input:
         model = with_visit_input(model)
+    if settings.get("turn_input") and not model.cfg.turn_input:
+        model = with_turn_input(model)
     if settings.get("goal_depth_input") and not model.cfg.goal_depth_input:
         model = with_goal_depth_input(model)
     if settings.get("image_regions") and not model.cfg.image_regions:

@@ -12,7 +12,8 @@ blocked forward move (what the Create 3's bumper reports), else 0; ``goal_text``
 float32, metres along the optical axis (the segmentation pass's depth buffer; the far clipping distance where
 nothing is drawn), the same key and units as the robot's ZED X depth (``ovnav.hal``); ``odom.x_m``, ``odom.y_m``,
 ``odom.yaw_rad`` () float64 arrays, the true pose under the robot's odometry keys; ``visits`` int, the step's code in
-``ovnav.nav.visits`` (back where it was, facing where it came from).
+``ovnav.nav.visits`` (back where it was, facing where it came from); ``turns`` int, the step's code in
+``ovnav.nav.turns`` (how many turns since the robot last moved forward).
 
 Info: ``episode_id``, ``scene``, ``goal_text``, ``step``, ``distance_to_goal_m`` (geodesic to the nearest
 viewpoint), ``success``, ``spl``, ``collisions`` (blocked forward moves so far), ``collided`` (this
@@ -45,6 +46,7 @@ from ovnav.nav.generate import compile_scene, planning_graph, scene_grid, scene_
 from ovnav.nav.geodesic import DistanceField, cells_of_points
 from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
 from ovnav.nav.teachers import SIGHTED_FRACTION, PrivilegedState, Teacher, build_teacher
+from ovnav.nav.turns import CODES as TURN_CODES, TurnCount
 from ovnav.nav.visits import CODES as VISIT_CODES, visit_code
 from ovnav.scenes.labels import label_model
 from ovnav.scenes.library import resolve_scene
@@ -145,6 +147,7 @@ class ObjectNavEnv(gym.Env):
             "odom.y_m": gym.spaces.Box(-np.inf, np.inf, (), np.float64),
             "odom.yaw_rad": gym.spaces.Box(-np.pi, np.pi, (), np.float64),
             "visits": gym.spaces.Discrete(VISIT_CODES),
+            "turns": gym.spaces.Discrete(TURN_CODES),
         })
         self.action_space = gym.spaces.Discrete(6 if config.look_actions else len(NAV_ACTIONS))
         self.render_mode = "rgb_array"
@@ -156,6 +159,7 @@ class ObjectNavEnv(gym.Env):
         self._next_index = 0
         self.episode: Episode | None = None
         self.trajectory_xy_m: list[tuple[float, float]] = []
+        self._turn_count = TurnCount()
         self._last_rgb: np.ndarray | None = None
         self._goal_view_fraction = 0.0
         self._goal_first_seen_step: int | None = None
@@ -279,7 +283,7 @@ class ObjectNavEnv(gym.Env):
             "counters": {"steps": self._steps, "collisions": self._collisions, "path_m": self._path_m,
                          "done": self._done, "success": self._success, "last_collided": self._last_collided,
                          "distance_m": float(self._distance_m), "next_index": self._next_index,
-                         "goal_first_seen_step": self._goal_first_seen_step},
+                         "goal_first_seen_step": self._goal_first_seen_step, "turns": self._turn_count.turns},
             "trajectory_xy_m": np.asarray(self.trajectory_xy_m, np.float64),
             "reward": {"best_distance_m": self._tracker.best_distance_m, "best_area": self._tracker.best_area},
             "teacher": None if self.teacher is None else self.teacher.get_state(),
@@ -299,6 +303,7 @@ class ObjectNavEnv(gym.Env):
         self._last_collided, self._distance_m = bool(c["last_collided"]), float(c["distance_m"])
         self._next_index = int(c["next_index"])
         self._goal_first_seen_step = c.get("goal_first_seen_step")
+        self._turn_count.turns = int(c.get("turns", 0))
         self.trajectory_xy_m = [(float(x), float(y)) for x, y in np.asarray(state["trajectory_xy_m"])]
         self._tracker.best_distance_m = float(state["reward"]["best_distance_m"])
         self._tracker.best_area = float(state["reward"]["best_area"])
@@ -344,6 +349,7 @@ class ObjectNavEnv(gym.Env):
             "goal_embedding": self.goal_embeddings[self.episode.goal_text].copy(),
             "prev_action": prev_action_token(action),
             "bumped": int(collided),
+            "turns": self._turn_count.observe(prev_action_token(action), int(collided)),
             "goal_text": self.episode.goal_text,
             "depth_m": frame.depth_m,
             **self._odometry(),

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 from ovnav.errors import UserError
+from ovnav.nav.turns import CODES as TURN_CODES
 from ovnav.nav.visits import CODES as VISIT_CODES
 from ovnav.policy.image_encoder import REGION_ENCODERS, REGIONS, encoder_spec
 
@@ -40,6 +41,9 @@ class PolicyConfig:
     """The previous-action token also carries the step's visit code (``ovnav.nav.visits``: back where it was,
     facing where it came from, from odometry): the embedding holds ``CODES`` copies of the rows above; not in
     the paper."""
+    turn_input: bool = False
+    """The previous-action token also carries the step's turn code (``ovnav.nav.turns``: how many turns since the
+    robot last moved forward): the embedding holds ``CODES`` copies of the rows above; not in the paper."""
     goal_depth_input: bool = False
     """The step token also gets the goal's distance from the depth image (``ovnav.policy.goal_depth``), added
     through its own Linear (``OVSegDT.goal_depth_embedding``); not in the paper."""
@@ -99,20 +103,27 @@ class PolicyConfig:
 
     @property
     def prev_embedding_rows(self) -> int:
-        """Rows of the previous-action embedding: the vocabulary, twice with ``bump_input``, all that ``CODES``
-        times with ``visit_input``."""
-        return self._bump_rows * (VISIT_CODES if self.visit_input else 1)
+        """Rows of the previous-action embedding: the vocabulary, twice with ``bump_input``, all that
+        ``ovnav.nav.visits.CODES`` times with ``visit_input``, all that ``ovnav.nav.turns.CODES`` times with
+        ``turn_input``."""
+        return self._visit_rows * (TURN_CODES if self.turn_input else 1)
 
     @property
     def _bump_rows(self) -> int:
         return self.prev_action_tokens * (2 if self.bump_input else 1)
 
-    def step_token(self, prev_action, bumped, visits=0):
+    @property
+    def _visit_rows(self) -> int:
+        return self._bump_rows * (VISIT_CODES if self.visit_input else 1)
+
+    def step_token(self, prev_action, bumped, visits=0, turns=0):
         """The previous-action embedding index of a step (ints or long tensors of one shape): ``prev_action``,
         plus ``prev_action_tokens`` where ``bumped`` (0/1) with ``bump_input``, plus the bump block's rows times
-        ``visits`` (a code in ``range(ovnav.nav.visits.CODES)``) with ``visit_input``."""
+        ``visits`` (a code in ``range(ovnav.nav.visits.CODES)``) with ``visit_input``, plus the visit block's rows
+        times ``turns`` (a code in ``range(ovnav.nav.turns.CODES)``) with ``turn_input``."""
         token = prev_action + self.prev_action_tokens * bumped if self.bump_input else prev_action
-        return token + self._bump_rows * visits if self.visit_input else token
+        token = token + self._bump_rows * visits if self.visit_input else token
+        return token + self._visit_rows * turns if self.turn_input else token
 
     @property
     def seg_px(self) -> int:

@@ -6,8 +6,8 @@ PyTorch (onnxruntime on the robot computer) carries the cache between calls exac
 ``PolicyRunner``. The number of environments N is a dynamic axis.
 
 Inputs:  image_features (N, Di) f32 (Di: ``PolicyConfig.image_feature_dim``, with the region features), text
-         (N, Dt) f32, prev_action (N,) i64 (the previous-action token of ``PolicyConfig.step_token``, bump
-         and visit code included when the policy takes them), goal_mask (N, 224, 224)
+         (N, Dt) f32, prev_action (N,) i64 (the previous-action token of ``PolicyConfig.step_token``; the bump,
+         visit and turn codes included when the policy takes them), goal_mask (N, 224, 224)
          f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool,
          and for a policy with the goal-depth input goal_depth_m (N,) f32 (metres, NaN = not seen).
 Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).

@@ -5,7 +5,8 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
     [ image feature (Di) | text-goal embedding (Dt) | previous-action embedding (32) | goal-mask feature (128) ]
       frozen encoder,      precomputed per text,     7 entries (0 = start),          ResNet9-GN on the mask
                                                      (14 with ``bump_input``, x4 with
-                                                     ``visit_input``, ``ovnav.nav.visits``)
+                                                     ``visit_input``, ``ovnav.nav.visits``,
+                                                     x7 with ``turn_input``, ``ovnav.nav.turns``)
     -> Linear -> 512   (+ Linear(goal-depth features) with ``goal_depth_input``, ``ovnav.policy.goal_depth``)
                        (+ Linear(quadrant image features) with ``image_regions``, ``ovnav.policy.image_encoder``)
 
@@ -25,6 +26,7 @@ import torch
 from torch import nn
 
 from ovnav.errors import UserError
+from ovnav.nav.turns import CODES as TURN_CODES
 from ovnav.nav.visits import CODES as VISIT_CODES
 from ovnav.policy import goal_depth
 from ovnav.policy.config import PolicyConfig, preset
@@ -269,6 +271,13 @@ def with_visit_input(model: OVSegDT) -> OVSegDT:
     return _with_copied_prev_action_rows(model, "visit_input", "the visit input", "--visit-input")
 
 
+def with_turn_input(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` that also takes the turn code (``PolicyConfig.turn_input``) and computes the same
+    function: each code's block of previous-action rows starts as a copy of the present rows, so fine-tuning starts
+    from the trained policy and learns what a long spin on the spot changes."""
+    return _with_copied_prev_action_rows(model, "turn_input", "the turn input", "--turn-input")
+
+
 def _with_copied_prev_action_rows(model: OVSegDT, flag: str, what: str, option: str) -> OVSegDT:
     """A copy of ``model`` with the config's ``flag`` set, whose larger previous-action embedding gives every token
     of ``PolicyConfig.step_token`` the row the present network uses for it (which ignores the new input); a
@@ -276,12 +285,12 @@ def _with_copied_prev_action_rows(model: OVSegDT, flag: str, what: str, option: 
     if getattr(model.cfg, flag):
         raise UserError(f"this policy already takes {what}; fine-tune it without {option}")
     out = OVSegDT(replace(model.cfg, **{flag: True}))
-    prev, bumped, visits = (g.flatten() for g in torch.meshgrid(
-        torch.arange(model.cfg.prev_action_tokens), torch.arange(2), torch.arange(VISIT_CODES), indexing="ij"))
+    codes = [g.flatten() for g in torch.meshgrid(torch.arange(model.cfg.prev_action_tokens), torch.arange(2),
+                                                 torch.arange(VISIT_CODES), torch.arange(TURN_CODES), indexing="ij")]
     state = dict(model.state_dict())
     rows = state["prev_action_embedding.weight"]
     grown = torch.empty(out.cfg.prev_embedding_rows, rows.shape[1], dtype=rows.dtype, device=rows.device)
-    grown[out.cfg.step_token(prev, bumped, visits).to(rows.device)] = rows[model.cfg.step_token(prev, bumped, visits)]
+    grown[out.cfg.step_token(*codes).to(rows.device)] = rows[model.cfg.step_token(*codes)]
     state["prev_action_embedding.weight"] = grown
     out.load_state_dict(state)
     return out.to(rows.device)

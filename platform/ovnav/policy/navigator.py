@@ -5,7 +5,9 @@ Observation (the env's contract): ``rgb`` (H, W, 3) uint8, ``goal_mask`` (H, W) 
 policy that takes the bump (``PolicyConfig.bump_input``) ``bumped`` 0/1, and for one that takes the goal depth
 (``PolicyConfig.goal_depth_input``) ``depth_m`` (H, W) float32 metres, registered to ``goal_mask``, and for one
 that takes the visit code (``PolicyConfig.visit_input``) the odometry pose ``odom.x_m``, ``odom.y_m``,
-``odom.yaw_rad`` (the navigator keeps the episode's positions, ``ovnav.nav.visits``).
+``odom.yaw_rad`` (the navigator keeps the episode's positions, ``ovnav.nav.visits``). A policy that takes the turn
+code (``PolicyConfig.turn_input``) needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
+(``ovnav.nav.turns``), as the env does.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
@@ -18,6 +20,7 @@ import torch
 from torch.nn import functional as F
 
 from ovnav.errors import UserError
+from ovnav.nav.turns import TurnCount
 from ovnav.nav.visits import VisitMemory
 from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.inference import PolicyRunner
@@ -62,12 +65,14 @@ class NavigationPolicy:
         self.temperature = temperature
         self._generator = torch.Generator().manual_seed(seed)
         self._visit_memory = VisitMemory()
+        self._turn_count = TurnCount()
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (clears the step cache); with ``seed``, its sampled actions are drawn from it,
         so an episode's draws do not depend on the episodes run before it."""
         self.runner.reset()
         self._visit_memory.reset()
+        self._turn_count.reset()
         if seed is not None:
             self._generator.manual_seed(seed)
 
@@ -83,8 +88,9 @@ class NavigationPolicy:
         if self.config.bump_input and "bumped" not in obs:
             raise UserError("this policy takes the bump input, but the observation has no 'bumped' key; give "
                             "obs['bumped'] = 1 when the previous action was a blocked forward move, else 0")
-        prev = torch.tensor([self.config.step_token(int(obs["prev_action"]), int(obs.get("bumped", 0)),
-                                                    self._visits(obs))])
+        prev_action, bumped = int(obs["prev_action"]), int(obs.get("bumped", 0))
+        prev = torch.tensor([self.config.step_token(prev_action, bumped, self._visits(obs),
+                                                    self._turn_count.observe(prev_action, bumped))])
         depth = None
         if self.config.goal_depth_input:
             if obs.get("depth_m") is None:
