@@ -74,11 +74,14 @@ def test_shipped_training_episodes_never_use_an_evaluation_dev_or_test_scene():
              for name in ("train.json.gz", "train_28.json.gz", "train_60.json.gz")}
     dev = episode_io.load(folder / "dev_unseen.json.gz")
     test = episode_io.load(folder / "test_unseen.json.gz")
+    test2 = episode_io.load(folder / "test2_unseen.json.gz")
     for name, scenes in train.items():
-        assert not scenes & (held_out | {e.scene for e in dev} | {e.scene for e in test}), name
+        assert not scenes & (held_out | {e.scene for e in (*dev, *test, *test2)}), name
     assert [len(train[f"{name}.json.gz"]) for name in ("train", "train_28", "train_60")] == [4, 28, 60]
     assert train["train_28.json.gz"] < train["train_60.json.gz"]
     assert {e.scene for e in dev} == {f"dev/apartment_{seed}" for seed in range(30, 34)}
     assert {e.split for e in dev} == {"val_unseen"} and len(dev) == 40
     assert {e.scene for e in test} == {f"test/apartment_{seed}" for seed in range(66, 72)}
     assert {e.split for e in test} == {"val_unseen"} and len(test) == 80
+    assert {e.scene for e in test2} == {f"test2/apartment_{seed}" for seed in range(72, 78)}
+    assert {e.split for e in test2} == {"val_unseen"} and len(test2) == 60
