@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from policy_chunks import random_chunk
-from tiny_finetune import finetune
+from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
@@ -76,9 +76,7 @@ def test_with_goal_depth_input_starts_as_the_same_function():
 
 
 def test_train_init_with_goal_depth_input(tmp_path):
-    torch.manual_seed(0)
-    path = save_checkpoint(tmp_path / "ckpt", with_bump_input(build_policy("tiny")), steps=0)
-    settings = {"policy": None, "init": str(path), "goal_depth_input": True}
+    path, settings = bump_checkpoint_settings(tmp_path, "goal_depth_input")
     config = policy_config_of(settings)
     assert config.goal_depth_input and config.bump_input
     network = init_network(settings)

@@ -8,10 +8,10 @@ import pytest
 import torch
 
 from policy_chunks import navigator_observation, navigator_with_grown_rows, random_chunk
-from tiny_finetune import finetune
+from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
-from ovnav.policy.checkpoint import load_checkpoint, save_checkpoint
+from ovnav.policy.checkpoint import load_checkpoint
 from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.model import build_policy, with_bump_input, with_turn_input, with_visit_input
 
@@ -49,9 +49,7 @@ def test_with_turn_input_starts_as_the_same_function():
 
 
 def test_train_init_with_turn_input(tmp_path):
-    torch.manual_seed(0)
-    path = save_checkpoint(tmp_path / "ckpt", with_bump_input(build_policy("tiny")), steps=0)
-    settings = {"policy": None, "init": str(path), "turn_input": True}
+    path, settings = bump_checkpoint_settings(tmp_path, "turn_input")
     assert policy_config_of(settings) == dataclasses.replace(preset("tiny"), bump_input=True, turn_input=True)
     weights = init_network(settings).prev_action_embedding.weight
     torch.testing.assert_close(weights[14 * 6:], weights[:14], rtol=0, atol=0)

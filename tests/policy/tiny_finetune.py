@@ -2,9 +2,13 @@
 
 from pathlib import Path
 
+import torch
+
 from ovnav.cli import main
 from ovnav.nav import episodes as episode_io
 from ovnav.nav.generate import GenerateConfig, generate
+from ovnav.policy.checkpoint import save_checkpoint
+from ovnav.policy.model import build_policy, with_bump_input
 
 
 def finetune(tmp_path: Path, init: Path, *options: str, steps: int = 8, rollout_steps: int = 4) -> int:
@@ -15,3 +19,11 @@ def finetune(tmp_path: Path, init: Path, *options: str, steps: int = 8, rollout_
     return main(["train", "--algo", "dagger", "--init", str(init), *options, "--episodes", str(episodes),
                  "--steps", str(steps), "--envs", "1", "--rollout-steps", str(rollout_steps), "--in-process",
                  "--image-size", "64x112", "--no-progress", "--out", str(tmp_path / "run")])
+
+
+def bump_checkpoint_settings(tmp_path: Path, flag: str) -> tuple[Path, dict]:
+    """The tiny network with the bump input, seeded and saved to ``tmp_path / "ckpt"``, and the training settings
+    that ``--init`` it with the input ``flag`` (a ``PolicyConfig`` field) added."""
+    torch.manual_seed(0)
+    path = save_checkpoint(tmp_path / "ckpt", with_bump_input(build_policy("tiny")), steps=0)
+    return path, {"policy": None, "init": str(path), flag: True}
