@@ -51,14 +51,14 @@ def test_with_turn_input_starts_as_the_same_function():
 def test_train_init_with_turn_input(tmp_path):
     path, settings = bump_checkpoint_settings(tmp_path, "turn_input")
     assert policy_config_of(settings) == dataclasses.replace(preset("tiny"), bump_input=True, turn_input=True)
-    weights = init_network(settings).prev_action_embedding.weight
+    weights = init_network(settings).prev_action_embedding.weight.detach()
     torch.testing.assert_close(weights[14 * 6:], weights[:14], rtol=0, atol=0)
 
     assert finetune(tmp_path, path, "--turn-input", "--prev-action-lr-scale", "30") == 0
     trained = load_checkpoint(tmp_path / "run" / "policy")
     assert trained.config.turn_input
     rows = trained.model.prev_action_embedding.weight.detach()
-    assert not torch.equal(rows[:14], rows[14:28])  # the one-turn block learnt apart from the no-turn one
+    assert not torch.equal(rows[14:28], weights[14:28])  # the one-turn block only learns from steps after a turn
 
 
 def test_navigation_policy_counts_the_turns(tmp_path):

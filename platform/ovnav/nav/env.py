@@ -343,13 +343,14 @@ class ObjectNavEnv(gym.Env):
         self._goal_view_fraction = float(mask.mean())
         if self._goal_first_seen_step is None and self._goal_view_fraction >= SIGHTED_FRACTION:
             self._goal_first_seen_step = self._steps
+        prev_action = prev_action_token(action)
         obs = {
             "rgb": frame.rgb,
             "goal_mask": mask,
             "goal_embedding": self.goal_embeddings[self.episode.goal_text].copy(),
-            "prev_action": prev_action_token(action),
+            "prev_action": prev_action,
             "bumped": int(collided),
-            "turns": self._turn_count.observe(prev_action_token(action), int(collided)),
+            "turns": self._turn_count.observe(prev_action, int(collided)),
             "goal_text": self.episode.goal_text,
             "depth_m": frame.depth_m,
             **self._odometry(),
