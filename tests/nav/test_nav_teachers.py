@@ -33,7 +33,7 @@ def test_visible_cells_respect_fov_range_and_walls():
 
 @pytest.mark.parametrize("teacher", ["expert", "expert-tolerant", "expert-sighted", "expert-view-stop",
                                      "expert-forward", "expert-scan", "expert-scan-close",
-                                     "expert-scan-inner"])
+                                     "expert-scan-inner", "expert-scan-ahead"])
 def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, teacher):
     path, episodes = two_rooms_episodes
     far = max(episodes, key=lambda e: e.geodesic_distance_m)
@@ -202,6 +202,50 @@ def test_inner_scanning_expert_drives_past_the_region_edge_and_stops_inside(star
         assert close.act(near) == Action.STOP  # any viewpoint, the edge too
         assert (inner.act(near) == Action.STOP) == expect_stop
     assert inner.inner_state(state).planning_field.at(*inner_xy[0]) == 0.0
+
+
+def test_ahead_expert_drives_on_towards_open_space_in_view_where_the_nearest_frontier_is_out_of_it(
+        two_rooms_episodes, embeddings):
+    from ovnav.nav.frontier import AHEAD_MIN_M
+    from ovnav.nav.teachers import build_teacher
+
+    path, episodes = two_rooms_episodes
+    far = max(episodes, key=lambda e: e.geodesic_distance_m)
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80), teacher="expert-scan-inner"),
+                       episodes=[far], goal_embeddings=embeddings)
+    ahead = build_teacher("expert-scan-ahead")
+    labels = []  # (inner, ahead) on the inner explorer's own exploring states, with the same memory
+    try:
+        _, info = env.reset(seed=0)
+        while env.teacher.mode == "explore":
+            state = env.privileged_state()
+            ahead.reset(state)
+            ahead.set_state(env.teacher.get_state(), state)
+            labels.append((info["teacher_action"], ahead.act(state)))
+            if labels[-1] == (Action.TURN_LEFT, Action.MOVE_FORWARD):
+                x, y, yaw = state.pose
+                tx, ty = state.grid.cell_to_world(*ahead.target_cell)
+                assert ahead.in_view[ahead.target_cell] and math.hypot(tx - x, ty - y) >= AHEAD_MIN_M
+            _, _, terminated, truncated, info = env.step(info["teacher_action"])
+            assert not (terminated or truncated)
+    finally:
+        env.close()
+    forward = [sum(label[k] == Action.MOVE_FORWARD for label in labels) for k in (0, 1)]
+    assert forward[1] > forward[0]
+    assert (Action.TURN_LEFT, Action.MOVE_FORWARD) in labels
+
+
+def test_ahead_expert_with_nothing_new_in_view_heads_for_the_nearest_frontier(start_state):
+    from dataclasses import replace
+
+    from ovnav.nav.teachers import build_teacher
+
+    at_wall = replace(start_state, pose=(-0.45, -1.0, 0.0), goal_view_fraction=0.0)  # the divider 0.35 m ahead
+    ahead, inner = build_teacher("expert-scan-ahead"), build_teacher("expert-scan-inner")
+    for teacher in (ahead, inner):
+        teacher.reset(at_wall)
+    assert ahead.act(at_wall) == inner.act(at_wall)
+    assert ahead.target_cell == inner.target_cell and not ahead.in_view[ahead.target_cell]
 
 
 def test_view_stop_expert_stops_near_a_viewpoint_once_the_goal_shows_however_it_is_turned(start_state):

@@ -391,3 +391,78 @@ class InnerScanningExplorer(CloseScanningExplorer):
 
     def set_state(self, saved: dict, state: PrivilegedState) -> None:
         super().set_state(saved, self.inner_state(state))
+
+
+AHEAD_MIN_M = 1.0
+"""``AheadScanningExplorer`` heads for frontier cells in the current view at least this far (straight line)."""
+AHEAD_BEARING_COST_M_PER_RAD = 1.0
+"""It ranks them by straight distance less this much per radian off the current heading."""
+
+
+class AheadScanningExplorer(InnerScanningExplorer):
+    """The inner scanning explorer that, while exploring, drives on towards open space the frame shows:
+    whenever a frontier cell lies in the current view at least ``AHEAD_MIN_M`` away, it targets the one
+    farthest along the view (less ``AHEAD_BEARING_COST_M_PER_RAD`` per radian off its heading), and only
+    with none in view falls back to the nearest frontier (scanning left towards it).
+
+    The other explorers target the nearest frontier by path length, which often lies behind the robot
+    (the edge of what it saw a few steps ago) while the frame shows a corridor or a doorway leading on.
+    In the states a student visits in new apartments, their labels turn 76-83 % of the time and say
+    FORWARD only at the heading of a target no frame shows, so the student learns to spin (runs of 55
+    and more left turns) and does not learn where to drive on. This one's FORWARD labels point where the
+    frame is open and unexplored, and it turns when the view ahead holds nothing new.
+    """
+
+    name = "expert-scan-ahead"
+
+    def __init__(self, seed: int = 0, config: FrontierConfig = FrontierConfig(
+            forward_tolerance_deg=TOLERANT_FORWARD_DEG, arrived_m=ARRIVED_M,
+            scan_turn=Action.TURN_LEFT), margin_m: float = INNER_MARGIN_M):
+        super().__init__(seed, config, margin_m)
+        self.in_view: np.ndarray | None = None
+
+    def reset(self, state: PrivilegedState) -> None:
+        super().reset(state)
+        self.in_view = None
+
+    def _observe(self, state: PrivilegedState) -> None:
+        super()._observe(state)
+        grid, c = state.grid, self.config
+        x, y, yaw = state.pose
+        rows, cols = visible_cells(grid.free, grid.resolution_m, grid.world_to_cell(x, y), yaw, state.hfov_deg,
+                                   c.visibility_m, c.ray_step_deg)
+        self.in_view = np.zeros(grid.free.shape, bool)
+        self.in_view[rows, cols] = True
+
+    def ahead_scores(self, state: PrivilegedState, frontier: np.ndarray) -> np.ndarray:
+        """(H, W) float: each in-view frontier cell's rank (straight metres along the view, less the bearing
+        cost); -inf for every other cell and for those nearer than ``AHEAD_MIN_M``."""
+        grid = state.grid
+        x, y, yaw = state.pose
+        rows, cols = np.nonzero(frontier & self.in_view)
+        scores = np.full(frontier.shape, -np.inf)
+        if len(rows) == 0:
+            return scores
+        r0, c0 = grid.world_to_cell(x, y)
+        dy, dx = (rows - r0) * grid.resolution_m, (cols - c0) * grid.resolution_m
+        dist_m = np.hypot(dx, dy)
+        bearing = np.abs((np.arctan2(dy, dx) - yaw + math.pi) % (2 * math.pi) - math.pi)
+        far = dist_m >= AHEAD_MIN_M
+        scores[rows[far], cols[far]] = dist_m[far] - AHEAD_BEARING_COST_M_PER_RAD * bearing[far]
+        return scores
+
+    def _choose_target(self, state: PrivilegedState, frontier: np.ndarray) -> None:
+        scores = self.ahead_scores(state, frontier)
+        if not np.isfinite(scores).any():
+            super()._choose_target(state, frontier)
+            return
+        self.target_cell = tuple(int(v) for v in np.unravel_index(int(np.argmax(scores)), scores.shape))
+        self.target_field = DistanceField(state.grid, state.planning_graph.distance_field([self.target_cell]))
+
+    def _explore_step(self, state: PrivilegedState) -> Action | None:
+        target_ahead = self.target_cell is not None and self.in_view[self.target_cell]
+        if not target_ahead:
+            frontier = self.frontiers(state)
+            if np.isfinite(self.ahead_scores(state, frontier)).any():
+                self._choose_target(state, frontier)
+        return super()._explore_step(state)

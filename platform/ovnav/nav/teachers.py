@@ -8,7 +8,8 @@ best one and STOPping anywhere 0.2 m from a viewpoint, for DAgger labels a stude
 ``expert-forward`` (the sighted one, driving on up to 60 deg off), ``expert-scan`` (the sighted one,
 turning always left while exploring towards a heading out of view), ``expert-scan-close`` (the scanning
 one, STOPping only within 0.1 m of a viewpoint), ``expert-scan-inner`` (the close one, heading for
-viewpoints a forward step inside the viewpoint region),
+viewpoints a forward step inside the viewpoint region), ``expert-scan-ahead`` (the inner one, driving on
+towards frontier cells in view before turning to the nearest),
 ``shortest-path`` (follows the goal's geodesic field) and ``random``.
 Every teacher provides ``reset(state)`` at episode start and ``act(state) -> Action`` each step;
 ``build_teacher(name, seed)`` makes one. The environment hands out the state with
@@ -289,6 +290,7 @@ TEACHERS: dict[str, str] = {
     "expert-scan": "ovnav.nav.frontier:ScanningSightedExplorer",
     "expert-scan-close": "ovnav.nav.frontier:CloseScanningExplorer",
     "expert-scan-inner": "ovnav.nav.frontier:InnerScanningExplorer",
+    "expert-scan-ahead": "ovnav.nav.frontier:AheadScanningExplorer",
     "shortest-path": "ovnav.nav.teachers:ShortestPathTeacher",
     "random": "ovnav.nav.teachers:RandomTeacher",
 }
