@@ -117,7 +117,8 @@ class FrontierExplorer:
         self.mode = str(saved["mode"])
         self.memory.set_state(saved["blocked"])
 
-    def _observe(self, state: PrivilegedState) -> None:
+    def _observe(self, state: PrivilegedState) -> tuple[np.ndarray, np.ndarray]:
+        """Mark what the camera sees now as explored; returns those cells' ``(rows, cols)``."""
         grid, c = state.grid, self.config
         x, y, yaw = state.pose
         cell = grid.world_to_cell(x, y)
@@ -127,6 +128,7 @@ class FrontierExplorer:
         k = int(math.ceil(c.near_explored_m / grid.resolution_m))
         h, w = self.explored.shape
         self.explored[max(0, cell[0] - k):min(h, cell[0] + k + 1), max(0, cell[1] - k):min(w, cell[1] + k + 1)] = True
+        return rows, cols
 
     def frontiers(self, state: PrivilegedState) -> np.ndarray:
         """(H, W) bool: explored navigable cells with an unexplored free 4-neighbour."""
@@ -425,14 +427,11 @@ class AheadScanningExplorer(InnerScanningExplorer):
         super().reset(state)
         self.in_view = None
 
-    def _observe(self, state: PrivilegedState) -> None:
-        super()._observe(state)
-        grid, c = state.grid, self.config
-        x, y, yaw = state.pose
-        rows, cols = visible_cells(grid.free, grid.resolution_m, grid.world_to_cell(x, y), yaw, state.hfov_deg,
-                                   c.visibility_m, c.ray_step_deg)
-        self.in_view = np.zeros(grid.free.shape, bool)
+    def _observe(self, state: PrivilegedState) -> tuple[np.ndarray, np.ndarray]:
+        rows, cols = super()._observe(state)
+        self.in_view = np.zeros(state.grid.free.shape, bool)
         self.in_view[rows, cols] = True
+        return rows, cols
 
     def ahead_scores(self, state: PrivilegedState, frontier: np.ndarray) -> np.ndarray:
         """(H, W) float: each in-view frontier cell's rank (straight metres along the view, less the bearing
@@ -451,18 +450,20 @@ class AheadScanningExplorer(InnerScanningExplorer):
         scores[rows[far], cols[far]] = dist_m[far] - AHEAD_BEARING_COST_M_PER_RAD * bearing[far]
         return scores
 
-    def _choose_target(self, state: PrivilegedState, frontier: np.ndarray) -> None:
+    def _aim_ahead(self, state: PrivilegedState, frontier: np.ndarray) -> bool:
+        """Target the best-ranked in-view frontier cell; False, the target unchanged, when there is none."""
         scores = self.ahead_scores(state, frontier)
         if not np.isfinite(scores).any():
-            super()._choose_target(state, frontier)
-            return
+            return False
         self.target_cell = tuple(int(v) for v in np.unravel_index(int(np.argmax(scores)), scores.shape))
         self.target_field = DistanceField(state.grid, state.planning_graph.distance_field([self.target_cell]))
+        return True
+
+    def _choose_target(self, state: PrivilegedState, frontier: np.ndarray) -> None:
+        if not self._aim_ahead(state, frontier):
+            super()._choose_target(state, frontier)
 
     def _explore_step(self, state: PrivilegedState) -> Action | None:
-        target_ahead = self.target_cell is not None and self.in_view[self.target_cell]
-        if not target_ahead:
-            frontier = self.frontiers(state)
-            if np.isfinite(self.ahead_scores(state, frontier)).any():
-                self._choose_target(state, frontier)
+        if self.target_cell is None or not self.in_view[self.target_cell]:
+            self._aim_ahead(state, self.frontiers(state))
         return super()._explore_step(state)
