@@ -422,10 +422,7 @@ class AheadScanningExplorer(InnerScanningExplorer):
             scan_turn=Action.TURN_LEFT), margin_m: float = INNER_MARGIN_M):
         super().__init__(seed, config, margin_m)
         self.in_view: np.ndarray | None = None
-
-    def reset(self, state: PrivilegedState) -> None:
-        super().reset(state)
-        self.in_view = None
+        """(H, W) bool: the cells the camera sees at this step (set by each ``act`` before it plans)."""
 
     def _observe(self, state: PrivilegedState) -> tuple[np.ndarray, np.ndarray]:
         rows, cols = super()._observe(state)
