@@ -133,9 +133,10 @@ class CheckpointPolicy:
         return Decision(Action(action), probs, value)
 
 
-def takes_goal_depth(name: str | None) -> bool:
+def takes_depth(name: str | None) -> bool:
     """Whether the policy ``name`` (as ``build_policy`` takes it) reads the depth image: a checkpoint with the
-    goal-depth input (``PolicyConfig.goal_depth_input``). Reads the checkpoint's config only."""
+    goal-depth or the free-space input (``PolicyConfig.goal_depth_input``, ``free_space_input``). Reads the
+    checkpoint's config only."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -143,7 +144,8 @@ def takes_goal_depth(name: str | None) -> bool:
         return False
     from ovnav.policy.checkpoint import read_config
 
-    return read_config(resolve_policy_path(name)).goal_depth_input
+    config = read_config(resolve_policy_path(name))
+    return config.goal_depth_input or config.free_space_input
 
 
 def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0) -> NavPolicy:

@@ -219,10 +219,10 @@ def summary_text(summary: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ovnav.hal.policies import build_policy, takes_goal_depth
+    from ovnav.hal.policies import build_policy, takes_depth
 
     temperature = temperature_from_args(args)
-    robot = make_robot(args, depth=takes_goal_depth(args.policy))
+    robot = make_robot(args, depth=takes_depth(args.policy))
     goals = list(args.goal)
     agreement = None
     if args.backend == "replay":

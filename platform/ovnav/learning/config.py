@@ -58,6 +58,9 @@ class TrainConfig:
     goal_depth_lr_scale: float = 1.0
     """learning-rate multiplier of the goal-depth Linear (``--goal-depth-input``), which starts at zero on a
     trained network"""
+    free_space_lr_scale: float = 1.0
+    """learning-rate multiplier of the free-space Linear (``--free-space-input``), which starts at zero on a
+    trained network"""
     image_regions_lr_scale: float = 1.0
     """learning-rate multiplier of the quadrant image features' Linear (``--image-regions``), which starts at zero
     on a trained network"""
@@ -146,6 +149,7 @@ class TrainConfig:
             (self.prev_action_lr_scale > 0.0, "prev_action_lr_scale", "must be > 0"),
             (self.goal_depth_lr_scale > 0.0, "goal_depth_lr_scale", "must be > 0"),
             (self.image_regions_lr_scale > 0.0, "image_regions_lr_scale", "must be > 0"),
+            (self.free_space_lr_scale > 0.0, "free_space_lr_scale", "must be > 0"),
             (self.ealm_lambda_mode in ("ema", "per-sample"), "ealm_lambda_mode", "choose ema or per-sample"),
             (self.ealm_h_high > self.ealm_h_low, "ealm_h_high", "must exceed ealm_h_low"),
             (0.0 <= self.ealm_ema_decay < 1.0, "ealm_ema_decay", "must be in [0, 1)"),

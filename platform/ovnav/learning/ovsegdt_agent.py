@@ -5,7 +5,8 @@ the goal mask squashed to ``mask_px`` x ``mask_px`` uint8 by the deployed policy
 ``squash_mask`` (max pooling: small far objects survive), the goal embedding (N, Dt) and the previous-action
 token (``PolicyConfig.step_token``: with the bump, the visit and the turn codes when the network takes them), and for a
 network with the
-goal-depth input the goal's distance (``ovnav.policy.goal_depth``) from the frame's depth under its mask.
+goal-depth input the goal's distance (``ovnav.policy.goal_depth``) from the frame's depth under its mask, and for
+one with the free-space input the open distance per direction (``ovnav.policy.free_space``) from its depth.
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
 GT mask, else it is the input mask (method.md, "Segmentation head").
 
@@ -20,6 +21,7 @@ import numpy as np
 import torch
 
 from ovnav.policy.config import PolicyConfig, preset
+from ovnav.policy.free_space import free_space_m
 from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder
 from ovnav.policy.model import OVSegDT
@@ -67,6 +69,8 @@ class OVSegDTAgent:
         }
         if cfg.goal_depth_input:
             inputs["goal_depth_m"] = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))
+        if cfg.free_space_input:
+            inputs["free_space_m"] = torch.from_numpy(free_space_m(obs["depth_m"]))
         if "seg_target" in obs:
             inputs["seg_target"] = resize_mask(obs["seg_target"], cfg.mask_px)
         return inputs
@@ -84,7 +88,7 @@ class OVSegDTAgent:
         cache = {**state, "valid": state["valid"] & ~fresh, "kv_valid": state["kv_valid"] & ~fresh}
         logits, values, *cache = self.network.step_exact_fast(
             inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d), inputs["mask"].to(d),
-            episode_step.to(d), *(cache[k] for k in self.STATE_KEYS), goal_depth_m=self._goal_depth(inputs))
+            episode_step.to(d), *(cache[k] for k in self.STATE_KEYS), **self._depth_inputs(inputs))
         return logits.cpu(), values.cpu(), dict(zip(self.STATE_KEYS, cache))
 
     def forward_chunks(self, inputs, position_ids, valid):
@@ -93,16 +97,19 @@ class OVSegDTAgent:
             self.network.goal_mask_encoder.eval()  # no running-statistics updates during the update pass
         out = self.network(inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d),
                            inputs["mask"].to(d), position_ids.to(d), valid.to(d), with_seg=True,
-                           goal_depth_m=self._goal_depth(inputs))
+                           **self._depth_inputs(inputs))
         v = valid.to(d)
         target = inputs.get("seg_target", inputs["mask"]).to(d)
         cfg = self.policy_config
         seg = seg_loss(out.seg_logits[v], target[v], cfg.seg_points, cfg.seg_oversample, cfg.seg_importance)
         return out.logits.cpu(), out.values.cpu(), seg.cpu()
 
-    def _goal_depth(self, inputs: dict[str, torch.Tensor]) -> torch.Tensor | None:
-        """The inputs' goal distances on the network's device, None for a network without that input."""
-        return inputs["goal_depth_m"].to(self.device) if self.policy_config.goal_depth_input else None
+    def _depth_inputs(self, inputs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """The network's depth-derived keyword inputs (``goal_depth_m``, ``free_space_m``) that it takes, on its
+        device."""
+        cfg = self.policy_config
+        takes = {"goal_depth_m": cfg.goal_depth_input, "free_space_m": cfg.free_space_input}
+        return {name: inputs[name].to(self.device) for name, used in takes.items() if used}
 
     def save_policy(self, out_dir: Path, metadata: dict, network: OVSegDT | None = None) -> Path:
         """The network (or ``network``, e.g. its weight average) as a policy checkpoint

@@ -47,6 +47,10 @@ class PolicyConfig:
     goal_depth_input: bool = False
     """The step token also gets the goal's distance from the depth image (``ovnav.policy.goal_depth``), added
     through its own Linear (``OVSegDT.goal_depth_embedding``); not in the paper."""
+    free_space_input: bool = False
+    """The step token also gets how far the view is open in each of a few directions, from the depth image
+    (``ovnav.policy.free_space``), added through its own Linear (``OVSegDT.free_space_embedding``); not in the
+    paper."""
     image_regions: bool = False
     """The image input also has the encoder's activations averaged over each quadrant of the frame
     (``ovnav.policy.image_encoder``, ``REGIONS`` more vectors), added through their own Linear

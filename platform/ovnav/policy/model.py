@@ -9,6 +9,7 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
                                                      x7 with ``turn_input``, ``ovnav.nav.turns``)
     -> Linear -> 512   (+ Linear(goal-depth features) with ``goal_depth_input``, ``ovnav.policy.goal_depth``)
                        (+ Linear(quadrant image features) with ``image_regions``, ``ovnav.policy.image_encoder``)
+                       (+ Linear(free-space features) with ``free_space_input``, ``ovnav.policy.free_space``)
 
 then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
 512-d output: actor Linear -> action logits (categorical), critic Linear -> value, and the auxiliary
@@ -28,7 +29,7 @@ from torch import nn
 from ovnav.errors import UserError
 from ovnav.nav.turns import CODES as TURN_CODES
 from ovnav.nav.visits import CODES as VISIT_CODES
-from ovnav.policy import goal_depth
+from ovnav.policy import free_space, goal_depth
 from ovnav.policy.config import PolicyConfig, preset
 from ovnav.policy.mask_encoder import GoalMaskEncoder
 from ovnav.policy.seg_head import SegmentationHead
@@ -77,6 +78,8 @@ class OVSegDT(nn.Module):
                                      else None)
         self.image_region_embedding = (nn.Linear(cfg.image_feature_dim - cfg.image_dim, cfg.d_model, bias=False)
                                        if cfg.image_regions else None)
+        self.free_space_embedding = (nn.Linear(free_space.FEATURES, cfg.d_model, bias=False)
+                                     if cfg.free_space_input else None)
         self.transformer = CausalTransformer(cfg.d_model, cfg.n_layers, cfg.n_heads, cfg.mlp_hidden,
                                              cfg.rope_base, cfg.norm_eps)
         self.actor = nn.Linear(cfg.d_model, cfg.n_actions)
@@ -91,18 +94,23 @@ class OVSegDT(nn.Module):
         nn.init.zeros_(self.critic.bias)
 
     def tokens(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
-               goal_mask: torch.Tensor, goal_depth_m: torch.Tensor | None = None) -> torch.Tensor:
+               goal_mask: torch.Tensor, goal_depth_m: torch.Tensor | None = None,
+               free_space_m: torch.Tensor | None = None) -> torch.Tensor:
         """Fuse one step's inputs; every argument has the same leading dims L (e.g. (B, T) or (N,)).
 
         image_features (*L, cfg.image_feature_dim) float (Di, or Di * (1 + REGIONS) with ``cfg.image_regions``:
         the pooled vector first); text (*L, Dt) float; prev_action (*L,) long tokens in
         [0, cfg.prev_embedding_rows) (``PolicyConfig.step_token``); goal_mask (*L, 224, 224) float or uint8;
         goal_depth_m (*L,) float metres, NaN = not seen (``goal_depth.goal_depth_m``), needed exactly when
-        ``cfg.goal_depth_input`` -> (*L, C).
+        ``cfg.goal_depth_input``; free_space_m (*L, 2, free_space.COLUMNS) float metres
+        (``free_space.free_space_m``), needed exactly when ``cfg.free_space_input`` -> (*L, C).
         """
         if (goal_depth_m is None) == self.cfg.goal_depth_input:
             raise UserError("this policy takes the goal-depth input; pass goal_depth_m" if self.cfg.goal_depth_input
                             else "this policy has no goal-depth input; do not pass goal_depth_m")
+        if (free_space_m is None) == self.cfg.free_space_input:
+            raise UserError("this policy takes the free-space input; pass free_space_m" if self.cfg.free_space_input
+                            else "this policy has no free-space input; do not pass free_space_m")
         if image_features.shape[-1] != self.cfg.image_feature_dim:
             raise UserError(f"image features are {image_features.shape[-1]}-d, but this policy takes "
                             f"{self.cfg.image_feature_dim}-d ({self.cfg.image_encoder}"
@@ -122,24 +130,26 @@ class OVSegDT(nn.Module):
             fused = fused + self.goal_depth_embedding(goal_depth.goal_depth_features(goal_depth_m))
         if self.image_region_embedding is not None:
             fused = fused + self.image_region_embedding(image_features[..., di:].float())
+        if self.free_space_embedding is not None:
+            fused = fused + self.free_space_embedding(free_space.free_space_features(free_space_m))
         return fused
 
     def forward(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                 goal_mask: torch.Tensor, positions: torch.Tensor, valid: torch.Tensor | None = None,
                 segment_ids: torch.Tensor | None = None, with_seg: bool = True,
-                goal_depth_m: torch.Tensor | None = None) -> PolicyOutput:
+                goal_depth_m: torch.Tensor | None = None, free_space_m: torch.Tensor | None = None) -> PolicyOutput:
         """A chunk of steps at once (training, or the full-window reference of inference).
 
         image_features (B, T, cfg.image_feature_dim); text (B, T, Dt) or (B, Dt) (one goal per chunk); prev_action
         (B, T) long; goal_mask (B, T, 224, 224) float/uint8; positions (B, T) long, contiguous per
         episode (the trainer adds a random offset in [0, 500 - T]); valid (B, T) bool, False =
         padding; segment_ids (B, T) long, tokens attend only within their segment (episode);
-        goal_depth_m (B, T) float (``tokens``).
+        goal_depth_m (B, T) float and free_space_m (B, T, 2, COLUMNS) float (``tokens``).
         """
         b, t = prev_action.shape
         if text.dim() == 2:
             text = text[:, None, :].expand(b, t, -1)
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (B, T, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (B, T, C)
         allowed = attention_allowed(positions, self.cfg.context, valid, segment_ids)
         hidden = self.transformer(x, positions.long(), allowed)  # (B, T, C)
         seg = self.seg_logits(hidden) if with_seg else None
@@ -165,7 +175,8 @@ class OVSegDT(nn.Module):
 
     def step(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
              goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor, token_positions: torch.Tensor,
-             valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+             valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None,
+             free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """One step for N environments; exactly the chunk forward over each one's last ``context`` steps.
 
         Only the new step is encoded (mask encoder + fusion: the expensive, per-step part); its
@@ -175,10 +186,11 @@ class OVSegDT(nn.Module):
 
         image_features (N, cfg.image_feature_dim); text (N, Dt); prev_action (N,) long; goal_mask (N, 224, 224);
         positions (N,) long = each environment's step index in its episode; tokens, token_positions,
-        valid as from ``empty_window`` (valid cleared where a new episode starts); goal_depth_m (N,) (``tokens``).
+        valid as from ``empty_window`` (valid cleared where a new episode starts); goal_depth_m (N,) and free_space_m
+        (N, 2, COLUMNS) (``tokens``).
         Returns logits (N, A), values (N,), tokens, token_positions, valid.
         """
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (N, C)
         return self.step_token(x, positions, tokens, token_positions, valid)
 
     def step_token(self, x: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
@@ -213,17 +225,18 @@ class OVSegDT(nn.Module):
                         goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
                         token_positions: torch.Tensor, valid: torch.Tensor, k_cache: torch.Tensor,
                         v_cache: torch.Tensor, kv_valid: torch.Tensor,
-                        goal_depth_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+                        goal_depth_m: torch.Tensor | None = None,
+                        free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """``step``'s result (the window forward) at about ``step_kv``'s cost while episodes are young.
 
         Both caches are kept: the per-layer KV cache answers for environments whose step index is
         below ``context`` (there it equals the window exactly), and the window transformer runs
         only for the environments whose window has slid. Arguments as ``step`` followed by the
-        ``empty_kv_cache`` triple (and ``goal_depth_m`` as in ``step``); returns logits (N, A), values (N,), then the
-        six cache tensors.
+        ``empty_kv_cache`` triple (and ``goal_depth_m``, ``free_space_m`` as in ``step``); returns logits (N, A),
+        values (N,), then the six cache tensors.
         """
         positions = positions.long()
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (N, C)
         hidden, k_cache, v_cache, kv_valid = self.transformer.step(x, positions, k_cache, v_cache, kv_valid)
         tokens, token_positions, valid = self._write_window(x, positions, tokens, token_positions, valid)
         slid = torch.nonzero(positions >= self.cfg.context)[:, 0]  # (S,)
@@ -243,7 +256,8 @@ class OVSegDT(nn.Module):
 
     def step_kv(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                 goal_mask: torch.Tensor, positions: torch.Tensor, k_cache: torch.Tensor, v_cache: torch.Tensor,
-                valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+                valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None,
+                free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """One step against a per-layer sliding-window KV cache (the usual LLM decoding cache).
 
         Cheaper than ``step`` (one query per layer), and identical to it for the first ``context``
@@ -252,7 +266,7 @@ class OVSegDT(nn.Module):
         the receptive field grows to n_layers x (context - 1) steps, which training chunks never
         show. Arguments as ``step`` with k/v_cache, valid from ``empty_kv_cache``.
         """
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (N, C)
         hidden, k_cache, v_cache, valid = self.transformer.step(x, positions.long(), k_cache, v_cache, valid)
         return self.action_logits(hidden), self.critic(hidden)[:, 0], k_cache, v_cache, valid
 
@@ -322,13 +336,20 @@ def with_image_regions(model: OVSegDT) -> OVSegDT:
                                         "--image-regions")
 
 
+def with_free_space_input(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` that also takes the free space (``PolicyConfig.free_space_input``) and computes the same
+    function: its ``free_space_embedding`` starts at zero, so fine-tuning starts from the trained policy."""
+    return _with_zero_initialised_input(model, "free_space_input", "free_space_embedding", "the free-space input",
+                                        "--free-space-input")
+
+
 def build_policy(cfg: PolicyConfig | str) -> OVSegDT:
     """A randomly initialised network from a config or a preset name (``ovsegdt-siglip``, ``cpu-small`` ...)."""
     return OVSegDT(preset(cfg) if isinstance(cfg, str) else cfg)
 
 
 COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "goal_depth_embedding", "image_region_embedding",
-              "transformer", "actor", "critic", "seg_head")
+              "free_space_embedding", "transformer", "actor", "critic", "seg_head")
 
 
 def parameter_counts(cfg: PolicyConfig | str) -> dict:

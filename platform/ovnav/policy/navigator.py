@@ -3,10 +3,11 @@
 Observation (the env's contract): ``rgb`` (H, W, 3) uint8, ``goal_mask`` (H, W) uint8 0/1,
 ``goal_embedding`` (Dt,) float32 from the policy's text encoder, ``prev_action`` int token, and for a
 policy that takes the bump (``PolicyConfig.bump_input``) ``bumped`` 0/1, and for one that takes the goal depth
-(``PolicyConfig.goal_depth_input``) ``depth_m`` (H, W) float32 metres, registered to ``goal_mask``, and for one
-that takes the visit code (``PolicyConfig.visit_input``) the odometry pose ``odom.x_m``, ``odom.y_m``,
-``odom.yaw_rad`` (the navigator keeps the episode's positions, ``ovnav.nav.visits``). A policy that takes the turn
-code (``PolicyConfig.turn_input``) needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
+(``PolicyConfig.goal_depth_input``) ``depth_m`` (H, W) float32 metres, registered to ``goal_mask`` (also for one that
+takes the free space, ``PolicyConfig.free_space_input``), and for one that takes the visit code
+(``PolicyConfig.visit_input``) the odometry pose ``odom.x_m``, ``odom.y_m``, ``odom.yaw_rad`` (the navigator keeps
+the episode's positions, ``ovnav.nav.visits``). A policy that takes the turn code (``PolicyConfig.turn_input``)
+needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
 (``ovnav.nav.turns``), as the env does.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
@@ -22,6 +23,7 @@ from torch.nn import functional as F
 from ovnav.errors import UserError
 from ovnav.nav.turns import TurnCount
 from ovnav.nav.visits import VisitMemory
+from ovnav.policy.free_space import free_space_m
 from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.inference import PolicyRunner
 
@@ -91,14 +93,16 @@ class NavigationPolicy:
         prev_action, bumped = int(obs["prev_action"]), int(obs.get("bumped", 0))
         prev = torch.tensor([self.config.step_token(prev_action, bumped, self._visits(obs),
                                                     self._turn_count.observe(prev_action, bumped))])
-        depth = None
+        depth = free = None
+        if (self.config.goal_depth_input or self.config.free_space_input) and obs.get("depth_m") is None:
+            raise UserError("this policy takes the depth image, but the observation has no 'depth_m'; give the "
+                            "depth image in metres at the goal mask's size (on the robot: depth = true under [zedx])")
         if self.config.goal_depth_input:
-            if obs.get("depth_m") is None:
-                raise UserError("this policy takes the goal depth, but the observation has no 'depth_m'; give the "
-                                "depth image in metres at the goal mask's size (on the robot: depth = true under "
-                                "[zedx])")
             depth = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))
-        logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth)
+        if self.config.free_space_input:
+            free = torch.from_numpy(free_space_m(obs["depth_m"]))
+        logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth,
+                                         free_space_m=free)
         action = choose_action(logits[0], self.temperature, self._generator)
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
 

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from ovnav.errors import UserError
+from ovnav.policy.free_space import free_space_features, free_space_m
 from ovnav.policy.goal_depth import goal_depth_features, goal_depth_m
 from ovnav.policy.inference import CACHE_MODES
 from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder, encoder_spec
@@ -124,6 +125,14 @@ class StepModel:
             raise UserError("this policy takes the goal depth; give StepInputs.depth_m")
         return torch.from_numpy(goal_depth_m(x.depth_m, mask)).to(self.device)
 
+    def free_space(self, x: StepInputs) -> torch.Tensor | None:
+        """(1, 2, COLUMNS) free distances in metres from the depth, or None for a policy without that input."""
+        if not self.policy.cfg.free_space_input:
+            return None
+        if x.depth_m is None:
+            raise UserError("this policy takes the free space; give StepInputs.depth_m")
+        return torch.from_numpy(free_space_m(x.depth_m)).to(self.device)
+
     @torch.no_grad()
     def image_features(self, x: StepInputs) -> torch.Tensor:
         with self._autocast():
@@ -136,8 +145,9 @@ class StepModel:
 
     @torch.no_grad()
     def token(self, features: torch.Tensor, text: torch.Tensor, mask_feature: torch.Tensor,
-              goal_depth: torch.Tensor | None = None) -> torch.Tensor:
-        """The fused step token (1, C); ``goal_depth`` from ``goal_depth`` for a policy with that input."""
+              goal_depth: torch.Tensor | None = None, free_space: torch.Tensor | None = None) -> torch.Tensor:
+        """The fused step token (1, C); ``goal_depth`` from ``goal_depth`` and ``free_space`` from ``free_space``
+        for a policy with those inputs."""
         p = self.policy
         prev = torch.zeros(1, dtype=torch.long, device=self.device)
         di = p.cfg.image_dim
@@ -148,6 +158,8 @@ class StepModel:
                 token = token + p.goal_depth_embedding(goal_depth_features(goal_depth))
             if p.image_region_embedding is not None:
                 token = token + p.image_region_embedding(features[:, di:])
+            if p.free_space_embedding is not None:
+                token = token + p.free_space_embedding(free_space_features(free_space))
             return token
 
     @torch.no_grad()
@@ -177,7 +189,7 @@ class StepModel:
         mask = self.mask_tensor(goal_mask)
         features = self.image_features(x)
         token = self.token(features, x.text_embedding.to(self.device), self.mask_feature(mask),
-                           self.goal_depth(x, goal_mask))
+                           self.goal_depth(x, goal_mask), self.free_space(x))
         logits = self.transformer(token)
         self.step_index += 1
         if self.step_index == self.policy.cfg.max_positions:
