@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from ovnav.cli import main
+from ovnav.console import to_json
 from ovnav.errors import UserError
 from ovnav.nav.metrics import EpisodeResult
 from ovnav.nav.stop_offset import StopCandidates, at_offset, parse_offsets, stop_margin, sweep
@@ -61,6 +62,18 @@ def test_an_offset_ends_the_episode_with_a_stop_at_the_first_candidate_it_reache
     assert parse_offsets("0,0.5,2") == (0.0, 0.5, 2.0)
     with pytest.raises(UserError, match="finite offset"):
         parse_offsets("0,-1")
+
+
+def test_a_candidate_off_the_navigable_grid_survives_the_json_record():
+    # the robot squeezed where the grid does not reach: its distance is inf, which the JSON record writes as null
+    rows = [[0, 3.0, False, 0.0, 0, 4.0], [52, 1.2, False, 4.2, 4, math.inf]]
+    record = json.loads(to_json(_result(rows, final_distance_m=math.inf).to_dict()))
+    assert record["stop_candidates"][1][5] is None and record["final_distance_m"] is None
+    loaded = EpisodeResult.from_dict(record)
+    assert loaded.stop_candidates[1][5] == math.inf and loaded.final_distance_m == math.inf
+    stopped = at_offset(loaded, 1.5)
+    assert (stopped.stopped, stopped.success, stopped.steps, stopped.final_distance_m) == (True, False, 53, math.inf)
+    assert sweep([loaded], (0.0, 1.5))[1]["outcomes"]["stopped_outside_radius"] == 1
 
 
 def test_a_checkpoint_with_the_offset_set_ends_its_episodes_where_the_sweep_said(two_rooms_episodes, tmp_path,

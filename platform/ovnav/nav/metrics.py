@@ -75,11 +75,15 @@ class EpisodeResult:
 
     @classmethod
     def from_dict(cls, record: dict[str, Any]) -> "EpisodeResult":
-        """The inverse of ``to_dict`` (a JSON record: a null ``final_distance_m`` is ``inf``)."""
+        """The inverse of ``to_dict`` (a JSON record: a null ``final_distance_m``, or a null distance in a row of
+        ``stop_candidates``, is ``inf``)."""
         names = {f.name for f in fields(cls)}
         values = {k: v for k, v in record.items() if k in names}
         if values.get("final_distance_m", 0.0) is None:
             values["final_distance_m"] = math.inf
+        if values.get("stop_candidates") is not None:
+            rows = values["stop_candidates"]
+            values["stop_candidates"] = [[math.inf if x is None else x for x in row] for row in rows]
         return cls(**values)
 
 
