@@ -5,8 +5,8 @@ pass, or the ZED X depth map on the robot) into ``COLUMNS`` vertical strips, lef
 returns two distances per strip:
 
 - near: the least depth anywhere in the strip. With a level camera the floor enters the frame only
-  some way ahead (1.9 m for the 1.31 m high ``ovon`` camera), so this is the nearest obstacle in that
-  direction, capped by where the floor comes into view;
+  some way ahead (1.9 m for the 1.31 m high ``ovon`` camera, 1.2 m for the ZED X at 0.8 m on the
+  robot), so this is the nearest obstacle in that direction, capped by where the floor comes into view;
 - horizon: the median depth of the rows at the frame's vertical centre (``HORIZON_BAND_FRACTION`` of
   its height), what lies ahead at camera height: a wall a metre away, or a door open onto a corridor.
 
