@@ -75,14 +75,15 @@ def test_window_cache_step_matches_the_policy_runner():
 
 
 def test_profile_loads_the_shipped_policy_by_name_and_its_step_matches_the_policy_runner():
-    """The shipped policy has the goal-depth and quadrant-image inputs; the profiled step must compute what
-    the deployed runner computes, from the same frame, mask and depth."""
+    """The shipped policy has the goal-depth, free-space and quadrant-image inputs; the profiled step must compute
+    what the deployed runner computes, from the same frame, mask and depth."""
     from ovnav.policy.inference import PolicyRunner
     from ovnav.profiling.profiler import synthetic_inputs
     from ovnav.profiling.step_model import StepModel, load_image_encoder, load_policy
 
     policy, source = load_policy("ovsegdt")
-    assert source.startswith("checkpoint") and policy.cfg.image_regions and policy.cfg.goal_depth_input
+    cfg = policy.cfg
+    assert source.startswith("checkpoint") and cfg.image_regions and cfg.goal_depth_input and cfg.free_space_input
     policy = policy.eval()
     encoder, _ = load_image_encoder(policy.cfg.image_encoder, None, policy.cfg.image_px, policy.cfg.image_regions)
     step = StepModel(policy, encoder, "gt", None, "cpu", torch.float32, "window")
@@ -92,8 +93,9 @@ def test_profile_loads_the_shipped_policy_by_name_and_its_step_matches_the_polic
         goal_mask = step.goal_mask(x)
         mask = step.mask_tensor(goal_mask)
         features = step.image_features(x)
-        depth = step.goal_depth(x, goal_mask)
-        ours = step.transformer(step.token(features, x.text_embedding, step.mask_feature(mask), depth))
+        depth, free = step.goal_depth(x, goal_mask), step.free_space(x)
+        ours = step.transformer(step.token(features, x.text_embedding, step.mask_feature(mask), depth, free))
         step.step_index += 1
-        theirs, _ = runner.act(features, x.text_embedding, torch.zeros(1, dtype=torch.long), mask, goal_depth_m=depth)
+        theirs, _ = runner.act(features, x.text_embedding, torch.zeros(1, dtype=torch.long), mask, goal_depth_m=depth,
+                               free_space_m=free)
         assert torch.allclose(ours, theirs, atol=1e-5)
