@@ -10,6 +10,7 @@ import onnx
 import pytest
 import torch
 
+from added_input import check_navigator_reads_the_depth, check_starts_as_the_same_function
 from policy_chunks import random_chunk
 from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.cli import main
@@ -20,7 +21,6 @@ from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.export import INPUTS, check_onnx, export_onnx
 from ovnav.policy.free_space import COLUMNS, FEATURES, free_space_features, free_space_m
 from ovnav.policy.model import OVSegDT, build_policy, with_bump_input, with_free_space_input, with_goal_depth_input
-from ovnav.policy.navigator import NavigationPolicy
 
 
 def test_free_space_is_the_least_depth_of_each_strip_and_the_median_at_the_horizon():
@@ -57,24 +57,14 @@ def test_free_space_features_step_at_each_threshold_per_strip():
 def test_with_free_space_input_starts_as_the_same_function():
     torch.manual_seed(0)
     model = with_goal_depth_input(with_bump_input(build_policy("tiny"))).eval()
-    free = with_free_space_input(model).eval()
+    free = with_free_space_input(model)
     assert free.cfg == dataclasses.replace(model.cfg, free_space_input=True)
     assert config_from_dict(free.cfg.to_dict()) == free.cfg
     x = {**random_chunk(model.cfg), "goal_depth_m": torch.full((2, 6), 0.6)}
     wall, open_view = torch.full((2, 6, 2, COLUMNS), 0.4), torch.full((2, 6, 2, COLUMNS), 8.0)
-    with torch.no_grad():
-        reference = model(**x, with_seg=False).logits
-        for space in (wall, open_view):
-            torch.testing.assert_close(free(**x, with_seg=False, free_space_m=space).logits, reference, rtol=0, atol=0)
-        free.free_space_embedding.weight[:, 0] += 1.0  # training can now tell "an obstacle on the left" apart
-        assert not torch.equal(free(**x, with_seg=False, free_space_m=wall).logits,
-                               free(**x, with_seg=False, free_space_m=open_view).logits)
-    with pytest.raises(UserError, match="pass free_space_m"):
-        free(**x)
-    with pytest.raises(UserError, match="no free-space input"):
-        model(**x, free_space_m=wall)
-    with pytest.raises(UserError, match="already takes the free-space input"):
-        with_free_space_input(free)
+    # column 0 ("an obstacle nearer than 0.5 m on the left") moved: training can now tell the two apart
+    check_starts_as_the_same_function(model, with_free_space_input, x, "free_space_m", (wall, open_view),
+                                      "free_space_embedding", 0, "free-space input")
 
 
 def test_train_init_with_free_space_input(tmp_path):
@@ -98,17 +88,8 @@ def _free_space_policy_dir(tmp_path, weight: float):
 
 
 def test_navigator_reads_the_free_space_and_refuses_observations_without_depth(tmp_path):
-    policy = NavigationPolicy(_free_space_policy_dir(tmp_path, weight=0.5))
-    obs = {"rgb": np.zeros((64, 48, 3), np.uint8), "goal_mask": np.zeros((64, 48), np.uint8), "prev_action": 0,
-           "goal_embedding": np.zeros(policy.config.text_dim, np.float32)}
-    probs = []
-    for distance_m in (0.4, 8.0):
-        policy.reset()
-        probs.append(policy.decide({**obs, "depth_m": np.full((64, 48), distance_m, np.float32)})[1])
-    assert not np.allclose(probs[0], probs[1])
-    policy.reset()
-    with pytest.raises(UserError, match="'depth_m'"):
-        policy.decide(obs)
+    check_navigator_reads_the_depth(_free_space_policy_dir(tmp_path, weight=0.5), np.zeros((64, 48), np.uint8),
+                                    (0.4, 8.0))
 
 
 def test_onnx_graph_takes_the_free_space_after_the_goal_depth(tmp_path):

@@ -10,6 +10,7 @@ import onnx
 import pytest
 import torch
 
+from added_input import check_navigator_reads_the_depth, check_starts_as_the_same_function
 from policy_chunks import random_chunk
 from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.cli import main
@@ -21,7 +22,6 @@ from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.export import INPUTS, check_onnx, export_onnx
 from ovnav.policy.goal_depth import FEATURES, goal_depth_features, goal_depth_m
 from ovnav.policy.model import OVSegDT, build_policy, with_bump_input, with_goal_depth_input
-from ovnav.policy.navigator import NavigationPolicy
 
 
 def test_goal_depth_is_the_near_percentile_of_valid_depths_under_the_mask():
@@ -55,24 +55,13 @@ def test_goal_depth_features_are_a_flag_and_one_step_per_threshold():
 def test_with_goal_depth_input_starts_as_the_same_function():
     torch.manual_seed(0)
     model = with_bump_input(build_policy("tiny")).eval()
-    deep = with_goal_depth_input(model).eval()
+    deep = with_goal_depth_input(model)
     assert deep.cfg == dataclasses.replace(model.cfg, goal_depth_input=True)
     assert config_from_dict(deep.cfg.to_dict()) == deep.cfg
-    x = random_chunk(model.cfg)
     near, far = torch.full((2, 6), 0.6), torch.full((2, 6), float("nan"))
-    with torch.no_grad():
-        reference = model(**x, with_seg=False).logits
-        for depth in (near, far):
-            torch.testing.assert_close(deep(**x, with_seg=False, goal_depth_m=depth).logits, reference, rtol=0, atol=0)
-        deep.goal_depth_embedding.weight[:, 2] += 1.0  # training can now tell "nearer than 0.75 m" apart
-        assert not torch.equal(deep(**x, with_seg=False, goal_depth_m=near).logits,
-                               deep(**x, with_seg=False, goal_depth_m=far).logits)
-    with pytest.raises(UserError, match="pass goal_depth_m"):
-        deep(**x)
-    with pytest.raises(UserError, match="no goal-depth input"):
-        model(**x, goal_depth_m=near)
-    with pytest.raises(UserError, match="already takes the goal-depth input"):
-        with_goal_depth_input(deep)
+    # column 2 ("nearer than 0.75 m") moved: training can now tell the two apart
+    check_starts_as_the_same_function(model, with_goal_depth_input, random_chunk(model.cfg), "goal_depth_m",
+                                      (near, far), "goal_depth_embedding", 2, "goal-depth input")
 
 
 def test_train_init_with_goal_depth_input(tmp_path):
@@ -96,19 +85,9 @@ def _deep_policy_dir(tmp_path, weight: float = 0.0):
 
 
 def test_navigator_reads_the_goal_depth_and_refuses_observations_without_it(tmp_path):
-    policy = NavigationPolicy(_deep_policy_dir(tmp_path, weight=0.5))
     mask = np.zeros((64, 48), np.uint8)
     mask[20:40, 10:30] = 1
-    obs = {"rgb": np.zeros((64, 48, 3), np.uint8), "goal_mask": mask, "prev_action": 0,
-           "goal_embedding": np.zeros(policy.config.text_dim, np.float32)}
-    probs = []
-    for distance_m in (0.6, 3.5):
-        policy.reset()
-        probs.append(policy.decide({**obs, "depth_m": np.full((64, 48), distance_m, np.float32)})[1])
-    assert not np.allclose(probs[0], probs[1])
-    policy.reset()
-    with pytest.raises(UserError, match="'depth_m'"):
-        policy.decide(obs)
+    check_navigator_reads_the_depth(_deep_policy_dir(tmp_path, weight=0.5), mask, (0.6, 3.5))
 
 
 def test_onnx_graph_takes_the_goal_depth(tmp_path):

@@ -1,0 +1,50 @@
+"""Checks shared by the tests of inputs that a trained network is given later through a zero-initialised Linear
+(``_with_zero_initialised_input``: the goal depth, the free space)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from ovnav.errors import UserError
+from ovnav.policy.navigator import NavigationPolicy
+
+
+def check_starts_as_the_same_function(model, grow, x: dict, name: str, values: tuple, module: str, column: int,
+                                      what: str) -> None:
+    """``grow(model)`` computes ``model``'s logits on chunk ``x`` whatever the new input ``name`` holds (each of the
+    two tensors ``values``), tells them apart once column ``column`` of its ``module`` moves, and is refused a chunk
+    without the input (and ``model`` one with it, and ``grow`` a network that takes it already, naming ``what``)."""
+    grown = grow(model).eval()
+    first, second = values
+    with torch.no_grad():
+        reference = model(**x, with_seg=False).logits
+        for value in values:
+            torch.testing.assert_close(grown(**x, with_seg=False, **{name: value}).logits, reference, rtol=0, atol=0)
+        getattr(grown, module).weight[:, column] += 1.0
+        assert not torch.equal(grown(**x, with_seg=False, **{name: first}).logits,
+                               grown(**x, with_seg=False, **{name: second}).logits)
+    with pytest.raises(UserError, match=f"pass {name}"):
+        grown(**x)
+    with pytest.raises(UserError, match=f"no {what}"):
+        model(**x, **{name: first})
+    with pytest.raises(UserError, match=f"already takes the {what}"):
+        grow(grown)
+
+
+def check_navigator_reads_the_depth(policy_dir: Path, mask: np.ndarray, depths_m: tuple[float, float]) -> None:
+    """The policy in ``policy_dir`` decides differently on two flat depth images (``depths_m``) of the (H, W)
+    ``mask``'s size, and refuses an observation without ``depth_m``."""
+    policy = NavigationPolicy(policy_dir)
+    h, w = mask.shape
+    obs = {"rgb": np.zeros((h, w, 3), np.uint8), "goal_mask": mask, "prev_action": 0,
+           "goal_embedding": np.zeros(policy.config.text_dim, np.float32)}
+    probs = []
+    for distance_m in depths_m:
+        policy.reset()
+        probs.append(policy.decide({**obs, "depth_m": np.full((h, w), distance_m, np.float32)})[1])
+    assert not np.allclose(probs[0], probs[1])
+    policy.reset()
+    with pytest.raises(UserError, match="'depth_m'"):
+        policy.decide(obs)
