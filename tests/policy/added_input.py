@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 import torch
 
+from ovnav.cli import main
 from ovnav.errors import UserError
+from ovnav.policy.checkpoint import save_checkpoint
+from ovnav.policy.model import build_policy
 from ovnav.policy.navigator import NavigationPolicy
 
 
@@ -48,3 +51,25 @@ def check_navigator_reads_the_depth(policy_dir: Path, mask: np.ndarray, depths_m
     policy.reset()
     with pytest.raises(UserError, match="'depth_m'"):
         policy.decide(obs)
+
+
+def grown_policy_dir(out: Path, grow, module: str) -> Path:
+    """A tiny random policy grown by ``grow`` whose new ``module`` has every weight 0.5 (so the input matters),
+    saved to ``out``."""
+    torch.manual_seed(0)
+    model = grow(build_policy("tiny"))
+    with torch.no_grad():
+        getattr(model, module).weight.fill_(0.5)
+    return save_checkpoint(out, model, steps=0, data="random init")
+
+
+def check_runs_and_replays(policy_dir: Path, tmp_path: Path, capsys) -> None:
+    """``platform run`` drives the policy in ``policy_dir`` in the studio for 3 steps while recording, and the
+    recording kept the depth, so the same policy replays it."""
+    assert main(["run", "--backend", "sim", "--scene", "studio", "--policy", str(policy_dir), "--goal", "bed",
+                 "--max-steps", "3", "--topdown", str(tmp_path / "t.png"), "--record", str(tmp_path / "r.mcap"),
+                 "--quiet", "--json"]) == 0
+    capsys.readouterr()
+    assert main(["run", "--backend", "replay", "--log", str(tmp_path / "r.mcap"), "--policy", str(policy_dir),
+                 "--topdown", str(tmp_path / "replay.png"), "--quiet", "--json"]) == 0
+    capsys.readouterr()

@@ -10,13 +10,13 @@ import onnx
 import pytest
 import torch
 
-from added_input import check_navigator_reads_the_depth, check_starts_as_the_same_function
+from added_input import (check_navigator_reads_the_depth, check_runs_and_replays, check_starts_as_the_same_function,
+                         grown_policy_dir)
 from policy_chunks import random_chunk
 from tiny_finetune import bump_checkpoint_settings, finetune
-from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
-from ovnav.policy.checkpoint import read_config, save_checkpoint
+from ovnav.policy.checkpoint import read_config
 from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.export import INPUTS, check_onnx, export_onnx
 from ovnav.policy.free_space import COLUMNS, FEATURES, free_space_features, free_space_m
@@ -79,17 +79,9 @@ def test_train_init_with_free_space_input(tmp_path):
     assert trained == config
 
 
-def _free_space_policy_dir(tmp_path, weight: float):
-    torch.manual_seed(0)
-    model = with_free_space_input(build_policy("tiny"))
-    with torch.no_grad():
-        model.free_space_embedding.weight.fill_(weight)
-    return save_checkpoint(tmp_path / "free", model, steps=0, data="random init")
-
-
 def test_navigator_reads_the_free_space_and_refuses_observations_without_depth(tmp_path):
-    check_navigator_reads_the_depth(_free_space_policy_dir(tmp_path, weight=0.5), np.zeros((64, 48), np.uint8),
-                                    (0.4, 8.0))
+    policy_dir = grown_policy_dir(tmp_path / "free", with_free_space_input, "free_space_embedding")
+    check_navigator_reads_the_depth(policy_dir, np.zeros((64, 48), np.uint8), (0.4, 8.0))
 
 
 def test_onnx_graph_takes_the_free_space_after_the_goal_depth(tmp_path):
@@ -104,10 +96,5 @@ def test_onnx_graph_takes_the_free_space_after_the_goal_depth(tmp_path):
 
 
 def test_run_gives_a_free_space_policy_the_depth_image(tmp_path, capsys):
-    policy_dir = _free_space_policy_dir(tmp_path, weight=0.5)
-    assert main(["run", "--backend", "sim", "--scene", "studio", "--policy", str(policy_dir), "--goal", "bed",
-                 "--max-steps", "3", "--topdown", str(tmp_path / "t.png"), "--record", str(tmp_path / "r.mcap"),
-                 "--quiet", "--json"]) == 0
-    capsys.readouterr()
-    assert main(["run", "--backend", "replay", "--log", str(tmp_path / "r.mcap"), "--policy", str(policy_dir),
-                 "--topdown", str(tmp_path / "replay.png"), "--quiet", "--json"]) == 0
+    policy_dir = grown_policy_dir(tmp_path / "free", with_free_space_input, "free_space_embedding")
+    check_runs_and_replays(policy_dir, tmp_path, capsys)

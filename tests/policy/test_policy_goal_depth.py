@@ -10,14 +10,15 @@ import onnx
 import pytest
 import torch
 
-from added_input import check_navigator_reads_the_depth, check_starts_as_the_same_function
+from added_input import (check_navigator_reads_the_depth, check_runs_and_replays, check_starts_as_the_same_function,
+                         grown_policy_dir)
 from policy_chunks import random_chunk
 from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.learning.train_cli import init_network, policy_config_of
 from ovnav.paths import REPO_ROOT
-from ovnav.policy.checkpoint import read_config, save_checkpoint
+from ovnav.policy.checkpoint import read_config
 from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.export import INPUTS, check_onnx, export_onnx
 from ovnav.policy.goal_depth import FEATURES, goal_depth_features, goal_depth_m
@@ -76,18 +77,11 @@ def test_train_init_with_goal_depth_input(tmp_path):
     assert read_config(tmp_path / "run" / "policy") == config
 
 
-def _deep_policy_dir(tmp_path, weight: float = 0.0):
-    torch.manual_seed(0)
-    model = with_goal_depth_input(build_policy("tiny"))
-    with torch.no_grad():
-        model.goal_depth_embedding.weight.fill_(weight)
-    return save_checkpoint(tmp_path / "deep", model, steps=0, data="random init")
-
-
 def test_navigator_reads_the_goal_depth_and_refuses_observations_without_it(tmp_path):
     mask = np.zeros((64, 48), np.uint8)
     mask[20:40, 10:30] = 1
-    check_navigator_reads_the_depth(_deep_policy_dir(tmp_path, weight=0.5), mask, (0.6, 3.5))
+    policy_dir = grown_policy_dir(tmp_path / "deep", with_goal_depth_input, "goal_depth_embedding")
+    check_navigator_reads_the_depth(policy_dir, mask, (0.6, 3.5))
 
 
 def test_onnx_graph_takes_the_goal_depth(tmp_path):
@@ -99,16 +93,9 @@ def test_onnx_graph_takes_the_goal_depth(tmp_path):
 
 
 def test_run_gives_a_depth_policy_the_depth_image(tmp_path, capsys):
-    policy_dir = _deep_policy_dir(tmp_path, weight=0.5)
+    policy_dir = grown_policy_dir(tmp_path / "deep", with_goal_depth_input, "goal_depth_embedding")
     assert read_config(policy_dir).goal_depth_input
-    assert main(["run", "--backend", "sim", "--scene", "studio", "--policy", str(policy_dir), "--goal", "bed",
-                 "--max-steps", "3", "--topdown", str(tmp_path / "t.png"), "--record", str(tmp_path / "r.mcap"),
-                 "--quiet", "--json"]) == 0
-    capsys.readouterr()
-    # the recording kept the depth, so the same policy replays it
-    assert main(["run", "--backend", "replay", "--log", str(tmp_path / "r.mcap"), "--policy", str(policy_dir),
-                 "--topdown", str(tmp_path / "replay.png"), "--quiet", "--json"]) == 0
-    capsys.readouterr()
+    check_runs_and_replays(policy_dir, tmp_path, capsys)
     assert main(["run", "--backend", "sim", "--scene", "studio", "--policy", "random", "--goal", "bed",
                  "--max-steps", "2", "--topdown", str(tmp_path / "t2.png"), "--record", str(tmp_path / "plain.mcap"),
                  "--quiet"]) == 0
