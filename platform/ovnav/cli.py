@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "episodes": "ovnav.nav.episodes_cli",
     "eval": "ovnav.nav.eval_cli",
     "compare": "ovnav.nav.compare_cli",
+    "compare-runs": "ovnav.nav.compare_runs_cli",
     "stop-sweep": "ovnav.nav.stop_sweep_cli",
     "policy": "ovnav.policy.cli",
     "train": "ovnav.learning.train_cli",
@@ -50,7 +51,7 @@ def _top_parser() -> argparse.ArgumentParser:
         "OVSegDT policies trained with EALM, and the same loop on the real robot.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="commands:\n"
-        + "\n".join(f"  {name:<11} {_help_of(module)}" for name, module in COMMANDS.items())
+        + "\n".join(f"  {name:<12} {_help_of(module)}" for name, module in COMMANDS.items())
         + "\n\nRun 'platform COMMAND --help' for a command's options.",
     )
     parser.add_argument("command", nargs="?", help="one of: " + ", ".join(COMMANDS))

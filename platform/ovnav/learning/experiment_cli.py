@@ -24,6 +24,7 @@ import numpy as np
 from ovnav.console import emit, to_json
 from ovnav.errors import UserError
 from ovnav.learning.config import ALGOS, HelpFormatter
+from ovnav.nav.paired_tests import unpaired_t
 
 DEFAULT_PAIRS = ("dagger-ppo>dagger", "early-switch>dagger-ppo", "ealm>dagrl", "ealm>ppo")
 ABLATIONS = ("mask+text", "mask", "text")
@@ -133,8 +134,6 @@ def evaluate_policy(policy_dir: Path, episodes_file: Path, n: int, image_size, m
 
 def t_tests(per_seed: dict, pairs: list[str], splits: list[str]) -> list[dict]:
     """One-sided unpaired t-tests (H1: A better than B) per metric and split."""
-    from scipy.stats import ttest_ind
-
     rows = []
     for pair in pairs:
         if ">" not in pair:
@@ -148,7 +147,7 @@ def t_tests(per_seed: dict, pairs: list[str], splits: list[str]) -> list[dict]:
                 xb = [s[split][metric] for s in per_seed[b]]
                 if len(xa) < 2 or len(xb) < 2:
                     continue
-                p = float(ttest_ind(xa, xb, alternative=side).pvalue)
+                p = unpaired_t(xa, xb, side)
                 rows.append({"pair": pair, "split": split, "metric": metric, "alternative": side, "p_value": p,
                              "significant_0.05": bool(p < 0.05)})
     return rows

@@ -1,7 +1,8 @@
-"""Paired significance tests for two policies evaluated on the same episodes.
+"""Significance tests for two policies evaluated on the same episodes, and for two recipes over training runs.
 
     p = mcnemar_exact(only_a=6, only_b=4, alternative="greater")   # 0.377: does A succeed more often?
     p = paired_t(spl_a, spl_b)                                       # two-sided paired t-test
+    p = unpaired_t(sr_per_run_a, sr_per_run_b, "greater")          # do A's runs score higher than B's?
 
 McNemar's exact test looks only at the discordant episodes (solved by one policy and not the other):
 under the null each is equally likely to favour either, so ``only_a`` ~ Binomial(only_a + only_b, 1/2).
@@ -45,3 +46,15 @@ def paired_t(a, b, alternative: str = "two-sided") -> float:
     if diff.size < 2 or np.allclose(diff, diff[0]):
         return math.nan
     return float(ttest_rel(a, b, alternative=alternative).pvalue)
+
+
+def unpaired_t(a, b, alternative: str = "two-sided") -> float:
+    """Student's unpaired t-test p-value of values ``a`` against ``b`` (one per training run, say); NaN when it
+    is undefined (fewer than two values on a side, or no variance in either)."""
+    from scipy.stats import ttest_ind
+
+    _check(alternative)
+    a, b = np.asarray(a, np.float64).ravel(), np.asarray(b, np.float64).ravel()
+    if a.size < 2 or b.size < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
+        return math.nan
+    return float(ttest_ind(a, b, alternative=alternative).pvalue)
