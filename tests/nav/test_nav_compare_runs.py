@@ -3,6 +3,7 @@ episodes, with records replayed at a STOP logit offset."""
 
 import json
 import math
+import warnings
 
 import pytest
 
@@ -28,6 +29,10 @@ def test_unpaired_t_matches_the_closed_form_for_two_degrees_of_freedom():
     t = 0.5 / math.sqrt(0.03125)  # means 0.625 and 0.125, pooled variance 0.03125, 1/2 + 1/2 = 1
     assert unpaired_t([0.5, 0.75], [0.25, 0.0], "greater") == pytest.approx(0.5 - t / (2 * math.sqrt(2 + t * t)))
     assert unpaired_t([0.5, 0.75], [0.25, 0.0]) == pytest.approx(1 - t / math.sqrt(2 + t * t))
+    t = 0.25 / math.sqrt(0.0625)  # b without variance: the pooled variance is half of a's 0.125
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert unpaired_t([0.25, 0.75], [0.25, 0.25], "greater") == pytest.approx(0.5 - t / (2 * math.sqrt(2 + t * t)))
     assert math.isnan(unpaired_t([0.5], [0.25, 0.0]))
     assert math.isnan(unpaired_t([0.5, 0.5], [0.25, 0.25]))
 

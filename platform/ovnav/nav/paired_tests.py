@@ -9,6 +9,7 @@ under the null each is equally likely to favour either, so ``only_a`` ~ Binomial
 """
 
 import math
+import warnings
 
 import numpy as np
 
@@ -50,11 +51,14 @@ def paired_t(a, b, alternative: str = "two-sided") -> float:
 
 def unpaired_t(a, b, alternative: str = "two-sided") -> float:
     """Student's unpaired t-test p-value of values ``a`` against ``b`` (one per training run, say); NaN when it
-    is undefined (fewer than two values on a side, or no variance in either)."""
+    is undefined (fewer than two values on a side, or no variance in either). One side of identical values is
+    fine: the pooled variance comes from the other (scipy's precision warning about it is silenced)."""
     from scipy.stats import ttest_ind
 
     _check(alternative)
     a, b = np.asarray(a, np.float64).ravel(), np.asarray(b, np.float64).ravel()
     if a.size < 2 or b.size < 2 or (np.ptp(a) == 0 and np.ptp(b) == 0):
         return math.nan
-    return float(ttest_ind(a, b, alternative=alternative).pvalue)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "Precision loss occurred", RuntimeWarning)
+        return float(ttest_ind(a, b, alternative=alternative).pvalue)
