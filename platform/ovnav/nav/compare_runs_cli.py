@@ -54,7 +54,8 @@ def load_run(path: str | Path, offset: float | None) -> dict[tuple[str, int], Ep
         try:
             result = EpisodeResult.from_dict(record)
         except TypeError as err:
-            raise UserError(f"{path}: episodes[{i}] is incomplete ({err}); pass a file of 'platform eval --json'")
+            raise UserError(f"{path}: episodes[{i}] is incomplete ({err}); pass a file of "
+                            "'platform eval --json'") from None
         if offset is not None:
             if result.stop_candidates is None:
                 raise UserError(f"{path}: episodes[{i}] has no STOP margins, so --offset cannot replay it; rerun "
