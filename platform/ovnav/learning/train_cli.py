@@ -82,6 +82,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(--context-length follows unless given); no weight depends on it, so with --init the "
                              "checkpoint's network gets this window. Chunks never cross a rollout, so give "
                              "--rollout-steps at least this long (default: the network's own, 100)")
+    parser.add_argument("--dropout", type=float, default=None, metavar="P",
+                        help="dropout probability on the image features and the transformer's residual branches in "
+                             "training updates (not in the paper; none when acting); no weight depends on it, so with "
+                             "--init the checkpoint's network gets it (default: the network's own, 0)")
     parser.add_argument("--encoder-weights", default=None, help="local weights of the image encoder (SigLIP)")
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads per rank")
@@ -96,9 +100,10 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
     for name, key in (("algo", "algo"), ("envs", "num_envs"), ("steps", "total_steps")):
         if getattr(args, name, None) is not None:
             overrides[key] = getattr(args, name)
-    if args.resume and getattr(args, "context", None) is not None:
-        raise UserError(f"--context sets the window of a new run's network; {args.out} keeps the one it started "
-                        "with (drop --context, or start a new run with --init)")
+    for option in ("context", "dropout"):
+        if args.resume and getattr(args, option, None) is not None:
+            raise UserError(f"--{option} sets the {option} of a new run's network; {args.out} keeps the one it "
+                            f"started with (drop --{option}, or start a new run with --init)")
     if getattr(args, "context", None) is not None and "context_length" not in overrides:
         overrides["context_length"] = args.context
     config_path = args.out / CONFIG_JSON
@@ -125,6 +130,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "free_space_input": bool(args.free_space_input),
         "image_regions": bool(args.image_regions),
         "context": args.context,
+        "dropout": args.dropout,
         "segmenter": args.segmenter,
         "segmenter_weights": str(args.segmenter_weights) if args.segmenter_weights else None,
         "segmenter_thresholds": str(args.segmenter_thresholds) if args.segmenter_thresholds else None,
@@ -161,7 +167,7 @@ def policy_config_of(settings: dict):
     given with it must agree), else the --config preset; with --bump-input / --visit-input / --turn-input /
     --goal-depth-input / --free-space-input / --image-regions, that network taking the bump / the visit code / the
     turn code / the goal depth / the free space / the quadrant features; with --context, attending to that many
-    steps."""
+    steps; with --dropout, that dropout in training updates."""
     from dataclasses import replace
 
     from ovnav.policy.checkpoint import load_checkpoint
@@ -173,6 +179,8 @@ def policy_config_of(settings: dict):
                                      "free_space_input", "image_regions") if settings.get(name)}
     if settings.get("context"):
         added["context"] = int(settings["context"])
+    if settings.get("dropout") is not None:
+        added["dropout"] = float(settings["dropout"])
     if not settings.get("init"):
         return replace(preset(settings["policy"]), **added).validate()
     init_config = load_checkpoint(settings["init"]).config

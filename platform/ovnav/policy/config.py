@@ -76,6 +76,10 @@ class PolicyConfig:
     context: int = 100
     """Tokens one step attends to (itself + the last context - 1 steps); also the training chunk cap."""
     norm_eps: float = 1e-6
+    dropout: float = 0.0
+    """Dropout probability on the frozen image features and on each transformer block's attention and MLP
+    outputs, in training updates only (``nn.Module.train``; acting and evaluation run in eval mode, where it does
+    nothing); 0 in the paper. ``platform train --dropout P`` sets it."""
     seg_channels: tuple[int, ...] = (512, 256, 128, 64, 32)
     """Segmentation head: ConvTranspose 1x1 -> 4x4 to seg_channels[0], then one x2 upsampling per
     further entry (4 -> 8 -> 16 -> 32 -> 64), then a 1x1 conv to one logit per pixel."""
@@ -151,6 +155,7 @@ class PolicyConfig:
             (0.0 <= self.seg_importance <= 1.0 and self.seg_oversample >= 1.0,
              "seg_importance must lie in [0, 1] and seg_oversample be >= 1"),
             (math.isfinite(self.stop_logit_offset), "stop_logit_offset must be a finite number"),
+            (0.0 <= self.dropout < 1.0, "dropout must lie in [0, 1)"),
         ]
         for ok, message in checks:
             if not ok:

@@ -13,7 +13,8 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
 
 then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
 512-d output: actor Linear -> action logits (categorical), critic Linear -> value, and the auxiliary
-segmentation head -> 64x64 logits of the step's goal mask.
+segmentation head -> 64x64 logits of the step's goal mask. With ``cfg.dropout`` the image features
+and each block's attention and MLP outputs are dropped out in training mode (not in the paper).
 
 The image encoder is not a submodule: it is frozen, so its features are computed once per frame
 (``ovnav.policy.image_encoder``) and passed in; the rollout buffer caches them.
@@ -81,7 +82,8 @@ class OVSegDT(nn.Module):
         self.free_space_embedding = (nn.Linear(free_space.FEATURES, cfg.d_model, bias=False)
                                      if cfg.free_space_input else None)
         self.transformer = CausalTransformer(cfg.d_model, cfg.n_layers, cfg.n_heads, cfg.mlp_hidden,
-                                             cfg.rope_base, cfg.norm_eps)
+                                             cfg.rope_base, cfg.norm_eps, cfg.dropout)
+        self.image_dropout = nn.Dropout(cfg.dropout)
         self.actor = nn.Linear(cfg.d_model, cfg.n_actions)
         self.critic = nn.Linear(cfg.d_model, 1)
         self.seg_head = SegmentationHead(cfg.d_model, cfg.seg_channels)
@@ -117,10 +119,11 @@ class OVSegDT(nn.Module):
                             f"{' with region features' if self.cfg.image_regions else ''}); build the encoder with "
                             f"build_image_encoder(..., regions={self.cfg.image_regions})")
         lead = prev_action.shape
+        image_features = self.image_dropout(image_features.float())
         mask_feature = self.goal_mask_encoder(goal_mask.reshape(-1, *goal_mask.shape[-2:]))  # (prod L, 128)
         di = self.cfg.image_dim
         token = torch.cat([
-            image_features[..., :di].float(),
+            image_features[..., :di],
             text.float(),
             self.prev_action_embedding(prev_action.long()),
             mask_feature.view(*lead, -1),
@@ -129,7 +132,7 @@ class OVSegDT(nn.Module):
         if self.goal_depth_embedding is not None:
             fused = fused + self.goal_depth_embedding(goal_depth.goal_depth_features(goal_depth_m))
         if self.image_region_embedding is not None:
-            fused = fused + self.image_region_embedding(image_features[..., di:].float())
+            fused = fused + self.image_region_embedding(image_features[..., di:])
         if self.free_space_embedding is not None:
             fused = fused + self.free_space_embedding(free_space.free_space_features(free_space_m))
         return fused

@@ -1,8 +1,10 @@
 """A LLaMA-style causal transformer over one token per time step, with a sliding-window KV cache.
 
 Pre-norm blocks: x + Attn(RMSNorm(x)), then x + SwiGLU(RMSNorm(x)); rotary position embeddings
-(RoPE) on queries and keys; no biases; a final RMSNorm. Positions are given per token, so a chunk
-may start at any offset ("shuffle position ids") and a cached step uses the true step index.
+(RoPE) on queries and keys; no biases; a final RMSNorm; with ``dropout`` > 0 each block's attention and
+MLP outputs are dropped out in ``forward`` in training mode (``step`` is inference and has none).
+Positions are given per token, so a chunk may start at any offset ("shuffle position ids") and a cached
+step uses the true step index.
 
 Two entry points share every weight and every formula:
 
@@ -106,19 +108,20 @@ class SwiGLU(nn.Module):
 
 
 class Block(nn.Module):
-    def __init__(self, dim: int, n_heads: int, mlp_hidden: int, eps: float) -> None:
+    def __init__(self, dim: int, n_heads: int, mlp_hidden: int, eps: float, dropout: float = 0.0) -> None:
         super().__init__()
         self.attn_norm = RMSNorm(dim, eps)
         self.attn = Attention(dim, n_heads)
         self.mlp_norm = RMSNorm(dim, eps)
         self.mlp = SwiGLU(dim, mlp_hidden)
+        self.dropout = nn.Dropout(dropout)
 
     def forward(self, x, cos, sin, allowed, query=None):
-        y = self.attn(self.attn_norm(x), cos, sin, allowed, query)
+        y = self.dropout(self.attn(self.attn_norm(x), cos, sin, allowed, query))
         if query is not None:
             x = (x * query.to(x.dtype)[:, :, None]).sum(1, keepdim=True)  # (B, 1, C)
         x = x + y
-        return x + self.mlp(self.mlp_norm(x))
+        return x + self.dropout(self.mlp(self.mlp_norm(x)))
 
     def step(self, x, cos, sin, k_cache, v_cache, slot, allowed):
         y, k_cache, v_cache = self.attn.step(self.attn_norm(x), cos, sin, k_cache, v_cache, slot, allowed)
@@ -129,9 +132,10 @@ class Block(nn.Module):
 class CausalTransformer(nn.Module):
     """Token sequence (B, T, C) -> hidden states (B, T, C)."""
 
-    def __init__(self, dim: int, n_layers: int, n_heads: int, mlp_hidden: int, rope_base: float, eps: float) -> None:
+    def __init__(self, dim: int, n_layers: int, n_heads: int, mlp_hidden: int, rope_base: float, eps: float,
+                 dropout: float = 0.0) -> None:
         super().__init__()
-        self.layers = nn.ModuleList(Block(dim, n_heads, mlp_hidden, eps) for _ in range(n_layers))
+        self.layers = nn.ModuleList(Block(dim, n_heads, mlp_hidden, eps, dropout) for _ in range(n_layers))
         self.norm = RMSNorm(dim, eps)
         self.n_heads, self.head_dim, self.rope_base = n_heads, dim // n_heads, rope_base
 
