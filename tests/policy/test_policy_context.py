@@ -1,30 +1,24 @@
 """``platform train --context STEPS``: a checkpoint's network gets a longer or shorter attention window
 without a weight changing, and the run trains and saves it with that window."""
 
-import dataclasses
 import json
 
 import pytest
 import torch
 
 from policy_chunks import random_chunk
-from tiny_finetune import finetune
+from tiny_finetune import finetune, tiny_init
 from ovnav.cli import main
 from ovnav.errors import UserError
-from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.learning.train_cli import policy_config_of
 from ovnav.policy.checkpoint import load_checkpoint, save_checkpoint
 from ovnav.policy.config import preset
 from ovnav.policy.model import build_policy
 
 
 def test_context_changes_the_window_and_no_weight(tmp_path):
-    torch.manual_seed(0)
-    path = save_checkpoint(tmp_path / "ckpt", build_policy("tiny"), steps=0)
-    settings = {"policy": None, "init": str(path), "context": 3}
-    assert policy_config_of(settings) == dataclasses.replace(preset("tiny"), context=3)
-    original = load_checkpoint(path).model.eval()
-    short = build_policy(policy_config_of(settings)).eval()  # as the trainer builds it
-    short.load_state_dict(init_network(settings).state_dict())
+    original, short, settings = tiny_init(tmp_path, context=3)
+    short.eval()
     chunk = random_chunk(original.cfg)
     with torch.no_grad():
         full = original(**chunk, with_seg=False).logits

@@ -1,30 +1,22 @@
 """``platform train --dropout P``: dropout on the image features and the transformer's residual branches in
-training updates only; acting, evaluation and the cached step compute exactly what the network without it does."""
+training updates only; in eval mode (acting, evaluation) the network computes exactly what it does without it."""
 
-import dataclasses
 import json
 
 import pytest
 import torch
 
 from policy_chunks import random_chunk
-from tiny_finetune import finetune
+from tiny_finetune import finetune, tiny_init
 from ovnav.cli import main
 from ovnav.errors import UserError
-from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.learning.train_cli import policy_config_of
 from ovnav.policy.checkpoint import load_checkpoint, save_checkpoint
-from ovnav.policy.config import preset
 from ovnav.policy.model import build_policy
 
 
 def test_dropout_acts_in_training_mode_only(tmp_path):
-    torch.manual_seed(0)
-    path = save_checkpoint(tmp_path / "ckpt", build_policy("tiny"), steps=0)
-    settings = {"policy": None, "init": str(path), "dropout": 0.3}
-    assert policy_config_of(settings) == dataclasses.replace(preset("tiny"), dropout=0.3)
-    plain = load_checkpoint(path).model.eval()
-    dropped = build_policy(policy_config_of(settings))  # as the trainer builds it
-    dropped.load_state_dict(init_network(settings).state_dict())
+    plain, dropped, settings = tiny_init(tmp_path, dropout=0.3)
     chunk = random_chunk(plain.cfg)
     with torch.no_grad():
         reference = plain(**chunk, with_seg=False).logits
