@@ -2,7 +2,9 @@
 
 ``platform train`` writes ``RUN_DIR/policy/`` only when it finishes; ``policy_from_run`` turns the last
 ``checkpoint.pt`` (every ``--checkpoint-every`` updates) into the same kind of directory, so a run in
-progress can be evaluated or driven with (``platform policy from-run RUN_DIR --out DIR``).
+progress can be evaluated or driven with (``platform policy from-run RUN_DIR --out DIR``). With
+``weight_average`` it writes the run's weight average at that checkpoint instead (a ``--weight-ema`` run),
+the network the run writes to ``policy_ema/`` when it finishes.
 """
 
 from pathlib import Path
@@ -12,8 +14,9 @@ from ovnav.learning import checkpoint as ckpt
 from ovnav.learning.config import CONFIG_JSON, load_config
 
 
-def policy_from_run(run_dir: str | Path, out_dir: str | Path) -> tuple[Path, dict]:
-    """Write ``out_dir`` from ``run_dir``'s config and checkpoint; returns (path, its metadata)."""
+def policy_from_run(run_dir: str | Path, out_dir: str | Path, weight_average: bool = False) -> tuple[Path, dict]:
+    """Write ``out_dir`` from ``run_dir``'s config and checkpoint (its weight average with ``weight_average``);
+    returns (path, its metadata)."""
     from ovnav.policy.checkpoint import save_checkpoint
     from ovnav.policy.config import config_from_dict
     from ovnav.policy.model import OVSegDT
@@ -24,14 +27,22 @@ def policy_from_run(run_dir: str | Path, out_dir: str | Path) -> tuple[Path, dic
         raise UserError(f"{run_dir / CONFIG_JSON}: no policy_config; the run was not an OVSegDT 'platform train' run")
     network = OVSegDT(config_from_dict(settings["policy_config"], source=str(run_dir / CONFIG_JSON)))
     payload = ckpt.read_checkpoint(run_dir / ckpt.CHECKPOINT_NAME)
+    weights = payload["network"]
+    if weight_average:
+        if payload.get("weight_ema") is None:
+            raise UserError(f"{run_dir / ckpt.CHECKPOINT_NAME} holds no weight average (the run had no --weight-ema); "
+                            "export it without --weight-average")
+        weights = {**weights, **payload["weight_ema"]["average"]}
     try:
-        network.load_state_dict(payload["network"])
+        network.load_state_dict(weights)
     except RuntimeError as err:
         raise UserError(f"{run_dir / ckpt.CHECKPOINT_NAME}: weights do not fit the run's policy_config "
                         f"({err})") from err
     counters = payload["counters"]
     metadata = {"algorithm": train_config.algo, "updates": int(counters["update"]), "run_dir": str(run_dir),
                 "exported_from": "checkpoint.pt (platform policy from-run)"}
+    if weight_average:
+        metadata["weight_ema"] = float(payload["weight_ema"]["decay"])
     data = (f"episodes {settings.get('episodes_used')} ({settings.get('camera')} camera, "
             f"teacher {settings.get('teacher')})")
     path = save_checkpoint(out_dir, network, steps=int(counters["env_steps"]), data=data, **metadata)

@@ -5,7 +5,8 @@
     platform policy init --config PRESET --out DIR       a randomly initialised checkpoint (seeded)
     platform policy export (--checkpoint DIR | --config PRESET) --out FILE.onnx [--n-envs N]
                                                          ONNX step graph, checked against PyTorch
-    platform policy from-run RUN_DIR --out DIR           a training run's latest checkpoint as a policy
+    platform policy from-run RUN_DIR --out DIR [--weight-average]
+                                                         a training run's latest checkpoint as a policy
     platform policy average DIR DIR ... [--weights W ...] --out DIR
                                                          the weighted mean of checkpoints' weights
 """
@@ -38,6 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from_run = sub.add_parser("from-run", help="a training run's latest checkpoint.pt as a policy directory")
     from_run.add_argument("run_dir", help="the run directory of 'platform train' (running or stopped)")
     from_run.add_argument("--out", required=True, help="policy directory to write")
+    from_run.add_argument("--weight-average", action="store_true",
+                          help="the run's weight average at that checkpoint (a --weight-ema run), not its weights")
     from_run.add_argument("--json", action="store_true", help="print JSON")
     average = sub.add_parser("average", help="the weighted mean of checkpoints of one network (a model soup)")
     average.add_argument("checkpoints", nargs="+", help="policy checkpoint directories (the same config)")
@@ -136,9 +139,11 @@ def _export(args: argparse.Namespace) -> int:
 def _from_run(args: argparse.Namespace) -> int:
     from ovnav.learning.run_policy import policy_from_run
 
-    path, metadata = policy_from_run(args.run_dir, args.out)
+    path, metadata = policy_from_run(args.run_dir, args.out, args.weight_average)
+    what = " (the weight average)" if args.weight_average else ""
     emit({"checkpoint": path, **metadata}, args.json,
-         f"wrote {path}: {metadata['algorithm']} after {metadata['updates']} updates, {metadata['steps']} env steps")
+         f"wrote {path}{what}: {metadata['algorithm']} after {metadata['updates']} updates, "
+         f"{metadata['steps']} env steps")
     return 0
 
 
