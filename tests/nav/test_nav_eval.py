@@ -20,6 +20,9 @@ def test_eval_shortest_path_json_and_pictures(two_rooms_episodes, tmp_path, caps
         assert episode["closest_distance_m"] <= episode["final_distance_m"]
     printed = capsys.readouterr().out
     assert "SR" in printed and "outcomes: success 2, stopped_outside_radius 0" in printed
+    per_distance = doc["summary"]["per_distance"]
+    assert sum(row["episodes"] for row in per_distance.values()) == 2
+    assert all(row["sr"] == 1.0 for row in per_distance.values()) and "start to goal" in printed
 
 
 def test_eval_random_over_seeds_and_a_checkpoint(two_rooms_episodes, tmp_path):

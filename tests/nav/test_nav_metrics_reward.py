@@ -96,3 +96,17 @@ def test_outcomes_split_failures_into_stopping_approach_and_search():
         "timed_out_goal_never_seen", "timed_out_goal_never_seen"]
     assert metrics.summarise(results)["outcomes"] == {
         "success": 1, "stopped_outside_radius": 2, "timed_out_after_seeing_goal": 1, "timed_out_goal_never_seen": 2}
+
+
+def test_per_distance_bins_the_start_s_geodesic_distance():
+    def result(geodesic_m, success, collisions):
+        return metrics.EpisodeResult("e", "s", "vase", "vase", success, 0.5 * success, collisions, 10, 1.0,
+                                     geodesic_m, 0.0, 0, True)
+    assert [metrics.distance_bin(d) for d in (0.0, 1.99, 2.0, 7.99, 8.0, 30.0)] == [
+        "0-2 m", "0-2 m", "2-4 m", "6-8 m", "8+ m", "8+ m"]
+    results = [result(9.5, False, 4), result(1.0, True, 0), result(3.0, True, 2), result(2.5, False, 1),
+               result(8.0, True, 0)]
+    per_distance = metrics.summarise(results)["per_distance"]
+    assert list(per_distance) == ["0-2 m", "2-4 m", "8+ m"]
+    assert per_distance["2-4 m"] == {"sr": 0.5, "spl": 0.25, "collisions": 1.5, "episodes": 2}
+    assert per_distance["8+ m"] == {"sr": 0.5, "spl": 0.25, "collisions": 2.0, "episodes": 2}

@@ -10,7 +10,7 @@ import pytest
 from ovnav.cli import main
 from ovnav.console import to_json
 from ovnav.errors import UserError
-from ovnav.nav.metrics import EpisodeResult
+from ovnav.nav.metrics import EpisodeResult, distance_bin
 from ovnav.nav.stop_offset import StopCandidates, at_offset, parse_offsets, stop_margin, sweep
 
 
@@ -51,6 +51,7 @@ def test_an_offset_ends_the_episode_with_a_stop_at_the_first_candidate_it_reache
     first = swept[0]["outcomes"]
     assert first["timed_out_after_seeing_goal"] == 1 and first["timed_out_goal_never_seen"] == 1
     assert swept[2]["outcomes"]["stopped_outside_radius"] == 2
+    assert [r["per_distance"][distance_bin(recorded.geodesic_distance_m)]["sr"] for r in swept] == [0.0, 1.0, 0.0]
     stopped = _result(rows[:2] + [[60, -0.3, True, 3.0, 2, 0.2]], success=True, spl=2.0 / 3.0, steps=61,
                       stopped=True, path_m=3.0, collisions=2, final_distance_m=0.2, closest_distance_m=0.1)
     assert at_offset(stopped, 1.0) == stopped  # its own STOP: the record, closest distance and all

@@ -73,6 +73,9 @@ def table(summary: dict) -> str:
     ]
     for name, row in summary["per_category"].items():
         lines.append(f"{name:<18} {row['episodes']:>4} {row['sr']:>6.3f} {row['spl']:>6.3f} {row['collisions']:>6.2f}")
+    lines += ["", f"{'start to goal':<18} {'n':>4} {'SR':>6} {'SPL':>6} {'coll':>6}"]
+    for name, row in summary["per_distance"].items():
+        lines.append(f"{name:<18} {row['episodes']:>4} {row['sr']:>6.3f} {row['spl']:>6.3f} {row['collisions']:>6.2f}")
     lines += ["", "outcomes: " + ", ".join(f"{name} {n}" for name, n in summary["outcomes"].items())]
     return "\n".join(lines)
 

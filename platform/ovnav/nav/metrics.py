@@ -123,15 +123,32 @@ def outcome_counts(ends: list[tuple[bool, bool, int | None]]) -> dict[str, int]:
     return {name: names.count(name) for name in OUTCOMES}
 
 
+DISTANCE_BIN_EDGES_M = (2.0, 4.0, 6.0, 8.0)
+"""``summarise``'s ``per_distance`` bins of the start's geodesic distance to the goal: 0-2, 2-4, 4-6, 6-8, 8+ m."""
+
+
+DISTANCE_BINS = (*(f"{lo:g}-{hi:g} m" for lo, hi in zip((0.0, *DISTANCE_BIN_EDGES_M), DISTANCE_BIN_EDGES_M)),
+                 f"{DISTANCE_BIN_EDGES_M[-1]:g}+ m")
+"""The bins' names, nearest first."""
+
+
+def distance_bin(geodesic_distance_m: float) -> str:
+    """The ``DISTANCE_BINS`` name of a start-to-goal geodesic distance (a bin holds its lower edge)."""
+    return DISTANCE_BINS[int(np.searchsorted(DISTANCE_BIN_EDGES_M, geodesic_distance_m, side="right"))]
+
+
 def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
     """SR, SPL and collisions per episode as mean and std over seeds (std of the per-seed means,
-    ddof 1), the same pooled per category, the number of episodes, and ``outcomes``: the count of
-    each ``OUTCOMES`` entry over all episodes."""
+    ddof 1), the same pooled per category and per ``distance_bin`` of the start (``per_distance``,
+    nearest first, only bins that hold episodes), the number of episodes, and ``outcomes``: the count
+    of each ``OUTCOMES`` entry over all episodes."""
     by_seed: dict[int, list[EpisodeResult]] = defaultdict(list)
     by_category: dict[str, list[EpisodeResult]] = defaultdict(list)
+    by_distance: dict[str, list[EpisodeResult]] = defaultdict(list)
     for r in results:
         by_seed[r.seed].append(r)
         by_category[r.category].append(r)
+        by_distance[distance_bin(r.geodesic_distance_m)].append(r)
     per_seed = {seed: _rates(rs) for seed, rs in sorted(by_seed.items())}
     return {
         "episodes": len(results),
@@ -139,5 +156,6 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
         **{k: _mean_std([s[k] for s in per_seed.values()]) for k in ("sr", "spl", "collisions")},
         "per_seed": per_seed,
         "per_category": {c: _rates(rs) for c, rs in sorted(by_category.items())},
+        "per_distance": {b: _rates(by_distance[b]) for b in DISTANCE_BINS if b in by_distance},
         "outcomes": outcome_counts([(r.success, r.stopped, r.goal_first_seen_step) for r in results]),
     }

@@ -63,13 +63,13 @@ def at_offset(result: EpisodeResult, offset: float) -> EpisodeResult:
 
 
 def sweep(results: list[EpisodeResult], offsets: tuple[float, ...] = OFFSETS) -> list[dict[str, Any]]:
-    """Per offset: ``{"offset", "sr", "spl", "collisions", "outcomes"}`` over ``results`` (SR/SPL/collisions as
-    the means of ``metrics.summarise``)."""
+    """Per offset: ``{"offset", "sr", "spl", "collisions", "outcomes", "per_distance"}`` over ``results``
+    (SR/SPL/collisions as the means of ``metrics.summarise``, ``per_distance`` its pooled rates per distance bin)."""
     rows = []
     for offset in offsets:
         summary = metrics.summarise([at_offset(r, offset) for r in results])
         rows.append({"offset": offset, **{k: summary[k]["mean"] for k in ("sr", "spl", "collisions")},
-                     "outcomes": summary["outcomes"]})
+                     "outcomes": summary["outcomes"], "per_distance": summary["per_distance"]})
     return rows
 
 
