@@ -79,8 +79,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "--init, the checkpoint's network gains that input and starts computing the same function")
     parser.add_argument("--context", type=int, default=None, metavar="STEPS",
                         help="steps the network attends to: its window at inference and the longest training chunk "
-                             "(--context-length follows unless given); no weight depends on it, so with --init the "
-                             "checkpoint's network gets this window. Chunks never cross a rollout, so give "
+                             "(--context-length follows the window, this one or the --init checkpoint's, unless "
+                             "given); no weight depends on it, so with --init the checkpoint's network gets this "
+                             "window. Chunks never cross a rollout, so give "
                              "--rollout-steps at least this long (default: the network's own, 100)")
     parser.add_argument("--dropout", type=float, default=None, metavar="P",
                         help="dropout probability on the image features and the transformer's residual branches in "
@@ -95,7 +96,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
-    """The run's training config and settings: saved ones on --resume, overridden by given options."""
+    """The run's training config and settings: saved ones on --resume, overridden by given options; a new run
+    trains on chunks as long as its network's window (``PolicyConfig.context``) unless --context-length is given."""
     overrides = config_overrides(args)
     for name, key in (("algo", "algo"), ("envs", "num_envs"), ("steps", "total_steps")):
         if getattr(args, name, None) is not None:
@@ -104,8 +106,6 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         if args.resume and getattr(args, option, None) is not None:
             raise UserError(f"--{option} sets the {option} of a new run's network; {args.out} keeps the one it "
                             f"started with (drop --{option}, or start a new run with --init)")
-    if getattr(args, "context", None) is not None and "context_length" not in overrides:
-        overrides["context_length"] = args.context
     config_path = args.out / CONFIG_JSON
     if args.resume:
         saved, settings = load_config(config_path)
@@ -137,6 +137,9 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "lighting_seed": args.lighting_seed,
         "segmenter_image_size_px": list(parse_image_size(args.segmenter_image_size) or []) or None,
     }
+    if "context_length" not in overrides:  # train on chunks as long as the window the network acts with
+        config = TrainConfig.from_dict({**config.to_dict(), "context_length": policy_config_of(settings).context},
+                                       source="the network's context")
     return config, settings
 
 
