@@ -12,6 +12,7 @@ from pathlib import Path
 from ovnav.errors import UserError
 from ovnav.learning import checkpoint as ckpt
 from ovnav.learning.config import CONFIG_JSON, load_config
+from ovnav.learning.weight_ema import WeightEMA
 
 
 def policy_from_run(run_dir: str | Path, out_dir: str | Path, weight_average: bool = False) -> tuple[Path, dict]:
@@ -27,17 +28,18 @@ def policy_from_run(run_dir: str | Path, out_dir: str | Path, weight_average: bo
         raise UserError(f"{run_dir / CONFIG_JSON}: no policy_config; the run was not an OVSegDT 'platform train' run")
     network = OVSegDT(config_from_dict(settings["policy_config"], source=str(run_dir / CONFIG_JSON)))
     payload = ckpt.read_checkpoint(run_dir / ckpt.CHECKPOINT_NAME)
-    weights = payload["network"]
-    if weight_average:
-        if payload.get("weight_ema") is None:
-            raise UserError(f"{run_dir / ckpt.CHECKPOINT_NAME} holds no weight average (the run had no --weight-ema); "
-                            "export it without --weight-average")
-        weights = {**weights, **payload["weight_ema"]["average"]}
+    if weight_average and payload.get("weight_ema") is None:
+        raise UserError(f"{run_dir / ckpt.CHECKPOINT_NAME} holds no weight average (the run had no --weight-ema); "
+                        "export it without --weight-average")
     try:
-        network.load_state_dict(weights)
+        network.load_state_dict(payload["network"])
     except RuntimeError as err:
         raise UserError(f"{run_dir / ckpt.CHECKPOINT_NAME}: weights do not fit the run's policy_config "
                         f"({err})") from err
+    if weight_average:
+        average = WeightEMA(network, decay=0.0)
+        average.load_state_dict(payload["weight_ema"])
+        network = average.averaged(network)
     counters = payload["counters"]
     metadata = {"algorithm": train_config.algo, "updates": int(counters["update"]), "run_dir": str(run_dir),
                 "exported_from": "checkpoint.pt (platform policy from-run)"}
