@@ -146,7 +146,7 @@ def _trace(env, actions):
     for a in actions:
         obs, reward, terminated, truncated, info = env.step(a)
         out.append((obs["rgb"].copy(), obs["goal_mask"].copy(), reward, terminated, truncated,
-                    {k: v for k, v in info.items()}, env.world.odometry()))
+                    {k: v for k, v in info.items()}, env.world.odometry(), obs["episode_pose"].copy()))
         if terminated or truncated:
             break
     return out
@@ -179,6 +179,7 @@ def test_saved_state_continues_the_episode_exactly(two_rooms_episodes, embedding
             for x, y in zip(e[:5], g[:5]):
                 np.testing.assert_array_equal(x, y)
             assert e[5] == g[5] and e[6] == g[6]
+            np.testing.assert_array_equal(e[7], g[7])  # the start frame came back with the state
         next_original, _ = original.reset()
         next_restored, _ = restored.reset()  # the env's generator continued too: same next episode
         assert original.episode.episode_id == restored.episode.episode_id

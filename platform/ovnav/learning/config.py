@@ -61,6 +61,8 @@ class TrainConfig:
     free_space_lr_scale: float = 1.0
     """learning-rate multiplier of the free-space Linear (``--free-space-input``), which starts at zero on a
     trained network"""
+    pose_lr_scale: float = 1.0
+    """learning-rate multiplier of the pose Linear (``--pose-input``), which starts at zero on a trained network"""
     image_regions_lr_scale: float = 1.0
     """learning-rate multiplier of the quadrant image features' Linear (``--image-regions``), which starts at zero
     on a trained network"""
@@ -150,6 +152,7 @@ class TrainConfig:
             (self.goal_depth_lr_scale > 0.0, "goal_depth_lr_scale", "must be > 0"),
             (self.image_regions_lr_scale > 0.0, "image_regions_lr_scale", "must be > 0"),
             (self.free_space_lr_scale > 0.0, "free_space_lr_scale", "must be > 0"),
+            (self.pose_lr_scale > 0.0, "pose_lr_scale", "must be > 0"),
             (self.ealm_lambda_mode in ("ema", "per-sample"), "ealm_lambda_mode", "choose ema or per-sample"),
             (self.ealm_h_high > self.ealm_h_low, "ealm_h_high", "must exceed ealm_h_low"),
             (0.0 <= self.ealm_ema_decay < 1.0, "ealm_ema_decay", "must be in [0, 1)"),

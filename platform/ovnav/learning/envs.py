@@ -21,7 +21,8 @@ import numpy as np
 
 from ovnav.errors import UserError
 
-BATCHED_KEYS = ("rgb", "goal_mask", "goal_embedding", "prev_action", "bumped", "depth_m", "visits", "turns")
+BATCHED_KEYS = ("rgb", "goal_mask", "goal_embedding", "prev_action", "bumped", "depth_m", "visits", "turns",
+                "episode_pose")
 
 
 def stack_observations(observations: list[dict], teacher_actions: list[int],

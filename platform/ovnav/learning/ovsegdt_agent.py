@@ -6,7 +6,8 @@ the goal mask squashed to ``mask_px`` x ``mask_px`` uint8 by the deployed policy
 token (``PolicyConfig.step_token``: with the bump, the visit and the turn codes when the network takes them), and for a
 network with the
 goal-depth input the goal's distance (``ovnav.policy.goal_depth``) from the frame's depth under its mask, and for
-one with the free-space input the open distance per direction (``ovnav.policy.free_space``) from its depth.
+one with the free-space input the open distance per direction (``ovnav.policy.free_space``) from its depth, and for
+one with the pose input the observation's ``episode_pose`` (``ovnav.nav.episode_pose``).
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
 GT mask, else it is the input mask (method.md, "Segmentation head").
 
@@ -71,6 +72,8 @@ class OVSegDTAgent:
             inputs["goal_depth_m"] = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))
         if cfg.free_space_input:
             inputs["free_space_m"] = torch.from_numpy(free_space_m(obs["depth_m"]))
+        if cfg.pose_input:
+            inputs["pose"] = torch.as_tensor(np.asarray(obs["episode_pose"]), dtype=torch.float32)
         if "seg_target" in obs:
             inputs["seg_target"] = resize_mask(obs["seg_target"], cfg.mask_px)
         return inputs
@@ -88,7 +91,7 @@ class OVSegDTAgent:
         cache = {**state, "valid": state["valid"] & ~fresh, "kv_valid": state["kv_valid"] & ~fresh}
         logits, values, *cache = self.network.step_exact_fast(
             inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d), inputs["mask"].to(d),
-            episode_step.to(d), *(cache[k] for k in self.STATE_KEYS), **self._depth_inputs(inputs))
+            episode_step.to(d), *(cache[k] for k in self.STATE_KEYS), **self._optional_inputs(inputs))
         return logits.cpu(), values.cpu(), dict(zip(self.STATE_KEYS, cache))
 
     def forward_chunks(self, inputs, position_ids, valid):
@@ -97,18 +100,18 @@ class OVSegDTAgent:
             self.network.goal_mask_encoder.eval()  # no running-statistics updates during the update pass
         out = self.network(inputs["image"].to(d), inputs["text"].to(d), inputs["prev_action"].to(d),
                            inputs["mask"].to(d), position_ids.to(d), valid.to(d), with_seg=True,
-                           **self._depth_inputs(inputs))
+                           **self._optional_inputs(inputs))
         v = valid.to(d)
         target = inputs.get("seg_target", inputs["mask"]).to(d)
         cfg = self.policy_config
         seg = seg_loss(out.seg_logits[v], target[v], cfg.seg_points, cfg.seg_oversample, cfg.seg_importance)
         return out.logits.cpu(), out.values.cpu(), seg.cpu()
 
-    def _depth_inputs(self, inputs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """The network's depth-derived keyword inputs (``goal_depth_m``, ``free_space_m``) that it takes, on its
-        device."""
+    def _optional_inputs(self, inputs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """The network's optional keyword inputs (``goal_depth_m``, ``free_space_m``, ``pose``) that it takes, on
+        its device."""
         cfg = self.policy_config
-        takes = {"goal_depth_m": cfg.goal_depth_input, "free_space_m": cfg.free_space_input}
+        takes = {"goal_depth_m": cfg.goal_depth_input, "free_space_m": cfg.free_space_input, "pose": cfg.pose_input}
         return {name: inputs[name].to(self.device) for name, used in takes.items() if used}
 
     def save_policy(self, out_dir: Path, metadata: dict, network: OVSegDT | None = None) -> Path:

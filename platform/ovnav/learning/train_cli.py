@@ -73,6 +73,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the network also takes how far the view is open in each of a few directions, from the "
                              "depth image (not in the paper; ovnav.policy.free_space); with --init, the checkpoint's "
                              "network gains that input and starts computing the same function")
+    parser.add_argument("--pose-input", action="store_true",
+                        help="the network also takes its position and heading in the episode's start frame, from "
+                             "odometry (Habitat's GPS and compass; not in the paper; ovnav.nav.episode_pose); with "
+                             "--init, the checkpoint's network gains that input and starts computing the same function")
     parser.add_argument("--image-regions", action="store_true",
                         help="the network also takes the image encoder's activations averaged over each quadrant of "
                              "the frame (not in the paper; EfficientNet-Lite0 only, ovnav.policy.image_encoder); with "
@@ -128,6 +132,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "turn_input": bool(args.turn_input),
         "goal_depth_input": bool(args.goal_depth_input),
         "free_space_input": bool(args.free_space_input),
+        "pose_input": bool(args.pose_input),
         "image_regions": bool(args.image_regions),
         "context": args.context,
         "dropout": args.dropout,
@@ -168,9 +173,9 @@ def env_wrapper(settings: dict):
 def policy_config_of(settings: dict):
     """The network to train: the saved one on --resume, else the --init checkpoint's (a --config
     given with it must agree), else the --config preset; with --bump-input / --visit-input / --turn-input /
-    --goal-depth-input / --free-space-input / --image-regions, that network taking the bump / the visit code / the
-    turn code / the goal depth / the free space / the quadrant features; with --context, attending to that many
-    steps; with --dropout, that dropout in training updates."""
+    --goal-depth-input / --free-space-input / --pose-input / --image-regions, that network taking the bump / the
+    visit code / the turn code / the goal depth / the free space / the start-frame pose / the quadrant features; with
+    --context, attending to that many steps; with --dropout, that dropout in training updates."""
     from dataclasses import replace
 
     from ovnav.policy.checkpoint import load_checkpoint
@@ -179,7 +184,7 @@ def policy_config_of(settings: dict):
     if settings.get("policy_config"):
         return config_from_dict(settings["policy_config"], source="the run's config.json")
     added = {name: True for name in ("bump_input", "visit_input", "turn_input", "goal_depth_input",
-                                     "free_space_input", "image_regions") if settings.get(name)}
+                                     "free_space_input", "pose_input", "image_regions") if settings.get(name)}
     if settings.get("context"):
         added["context"] = int(settings["context"])
     if settings.get("dropout") is not None:
@@ -194,12 +199,12 @@ def policy_config_of(settings: dict):
 
 
 def init_network(settings: dict):
-    """The --init checkpoint's network, given the bump, visit, turn, goal-depth, free-space and region inputs when the
-    run asks for them (``with_bump_input``, ``with_visit_input``, ``with_turn_input``, ``with_goal_depth_input``,
-    ``with_free_space_input``, ``with_image_regions``)."""
+    """The --init checkpoint's network, given the bump, visit, turn, goal-depth, free-space, pose and region inputs
+    when the run asks for them (``with_bump_input``, ``with_visit_input``, ``with_turn_input``,
+    ``with_goal_depth_input``, ``with_free_space_input``, ``with_pose_input``, ``with_image_regions``)."""
     from ovnav.policy.checkpoint import load_checkpoint
     from ovnav.policy.model import (with_bump_input, with_free_space_input, with_goal_depth_input, with_image_regions,
-                                    with_turn_input, with_visit_input)
+                                    with_pose_input, with_turn_input, with_visit_input)
 
     model = load_checkpoint(settings["init"]).model
     if settings.get("bump_input") and not model.cfg.bump_input:
@@ -212,6 +217,8 @@ def init_network(settings: dict):
         model = with_goal_depth_input(model)
     if settings.get("free_space_input") and not model.cfg.free_space_input:
         model = with_free_space_input(model)
+    if settings.get("pose_input") and not model.cfg.pose_input:
+        model = with_pose_input(model)
     if settings.get("image_regions") and not model.cfg.image_regions:
         model = with_image_regions(model)
     return model

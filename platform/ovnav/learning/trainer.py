@@ -91,7 +91,8 @@ class Trainer:
         lr_scales = {"prev_action_embedding": config.prev_action_lr_scale,
                      "goal_depth_embedding": config.goal_depth_lr_scale,
                      "image_region_embedding": config.image_regions_lr_scale,
-                     "free_space_embedding": config.free_space_lr_scale}
+                     "free_space_embedding": config.free_space_lr_scale,
+                     "pose_embedding": config.pose_lr_scale}
         self.optimizer = torch.optim.Adam(param_groups(agent.network, lr_scales), lr=config.lr, eps=config.adam_eps)
         module = ChunkForward(agent)
         if ctx.enabled:

@@ -13,7 +13,8 @@ float32, metres along the optical axis (the segmentation pass's depth buffer; th
 nothing is drawn), the same key and units as the robot's ZED X depth (``ovnav.hal``); ``odom.x_m``, ``odom.y_m``,
 ``odom.yaw_rad`` () float64 arrays, the true pose under the robot's odometry keys; ``visits`` int, the step's code in
 ``ovnav.nav.visits`` (back where it was, facing where it came from); ``turns`` int, the step's code in
-``ovnav.nav.turns`` (how many turns since the robot last moved forward).
+``ovnav.nav.turns`` (how many turns since the robot last moved forward); ``episode_pose`` (3,) float32, the pose
+in the episode's start frame [forward_m, left_m, heading_rad] (``ovnav.nav.episode_pose``: GPS and compass).
 
 Info: ``episode_id``, ``scene``, ``goal_text``, ``step``, ``distance_to_goal_m`` (geodesic to the nearest
 viewpoint), ``success``, ``spl``, ``collisions`` (blocked forward moves so far), ``collided`` (this
@@ -41,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 from ovnav.nav import metrics
+from ovnav.nav.episode_pose import EpisodePose
 from ovnav.nav.episodes import Episode, load_with_info
 from ovnav.nav.generate import compile_scene, planning_graph, scene_grid, scene_sha256
 from ovnav.nav.geodesic import DistanceField, cells_of_points
@@ -148,6 +150,8 @@ class ObjectNavEnv(gym.Env):
             "odom.yaw_rad": gym.spaces.Box(-np.pi, np.pi, (), np.float64),
             "visits": gym.spaces.Discrete(VISIT_CODES),
             "turns": gym.spaces.Discrete(TURN_CODES),
+            "episode_pose": gym.spaces.Box(np.array([-np.inf, -np.inf, -np.pi], np.float32),
+                                           np.array([np.inf, np.inf, np.pi], np.float32), (3,), np.float32),
         })
         self.action_space = gym.spaces.Discrete(6 if config.look_actions else len(NAV_ACTIONS))
         self.render_mode = "rgb_array"
@@ -160,6 +164,7 @@ class ObjectNavEnv(gym.Env):
         self.episode: Episode | None = None
         self.trajectory_xy_m: list[tuple[float, float]] = []
         self._turn_count = TurnCount()
+        self._episode_pose = EpisodePose()
         self._last_rgb: np.ndarray | None = None
         self._goal_view_fraction = 0.0
         self._goal_first_seen_step: int | None = None
@@ -231,6 +236,7 @@ class ObjectNavEnv(gym.Env):
         self._goal_first_seen_step = None
         x, y, _ = scene.world.pose()
         self.trajectory_xy_m = [(x, y)]
+        self._episode_pose.reset()
         obs, area = self._observe(None, False)
         self._distance_m = self._goal_field.at(x, y)
         self._tracker.reset(self._distance_m, area)
@@ -285,6 +291,7 @@ class ObjectNavEnv(gym.Env):
                          "distance_m": float(self._distance_m), "next_index": self._next_index,
                          "goal_first_seen_step": self._goal_first_seen_step, "turns": self._turn_count.turns},
             "trajectory_xy_m": np.asarray(self.trajectory_xy_m, np.float64),
+            "start_pose": self._episode_pose.start_xy_yaw,
             "reward": {"best_distance_m": self._tracker.best_distance_m, "best_area": self._tracker.best_area},
             "teacher": None if self.teacher is None else self.teacher.get_state(),
             "np_random": self.np_random.bit_generator.state,
@@ -305,6 +312,8 @@ class ObjectNavEnv(gym.Env):
         self._goal_first_seen_step = c.get("goal_first_seen_step")
         self._turn_count.turns = int(c.get("turns", 0))
         self.trajectory_xy_m = [(float(x), float(y)) for x, y in np.asarray(state["trajectory_xy_m"])]
+        start = state.get("start_pose") or (*self.episode.start_xy_m, self.episode.start_yaw_rad)
+        self._episode_pose.start_xy_yaw = tuple(float(v) for v in start)
         self._tracker.best_distance_m = float(state["reward"]["best_distance_m"])
         self._tracker.best_area = float(state["reward"]["best_area"])
         self.np_random.bit_generator.state = state["np_random"]
@@ -358,11 +367,13 @@ class ObjectNavEnv(gym.Env):
         return obs, mask_area_units(int(mask.sum()), *mask.shape, self.config.reward)
 
     def _odometry(self) -> dict:
-        """The robot's pose as the robot's odometry keys (``ovnav.hal.contract``; in simulation exact) and the
-        step's ``visits`` code against the episode's earlier positions (``ovnav.nav.visits``)."""
+        """The robot's pose as the robot's odometry keys (``ovnav.hal.contract``; in simulation exact), the
+        step's ``visits`` code against the episode's earlier positions (``ovnav.nav.visits``) and the pose in the
+        episode's start frame (``ovnav.nav.episode_pose``)."""
         x, y, yaw = (float(v) for v in self._scene.world.pose())
         return {"odom.x_m": np.array(x), "odom.y_m": np.array(y), "odom.yaw_rad": np.array(yaw),
-                "visits": visit_code(self.trajectory_xy_m[:-1], x, y, yaw)}
+                "visits": visit_code(self.trajectory_xy_m[:-1], x, y, yaw),
+                "episode_pose": self._episode_pose.observe(x, y, yaw)}
 
     def _info(self, terms, collided: bool = False) -> dict:
         ep = self.episode

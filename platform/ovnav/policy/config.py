@@ -51,6 +51,10 @@ class PolicyConfig:
     """The step token also gets how far the view is open in each of a few directions, from the depth image
     (``ovnav.policy.free_space``), added through its own Linear (``OVSegDT.free_space_embedding``); not in the
     paper."""
+    pose_input: bool = False
+    """The step token also gets the robot's position and heading in its episode's start frame, from odometry
+    (``ovnav.nav.episode_pose``, ``ovnav.policy.pose_input``: Habitat's GPS and compass), added through its own
+    Linear (``OVSegDT.pose_embedding``); not in the paper."""
     image_regions: bool = False
     """The image input also has the encoder's activations averaged over each quadrant of the frame
     (``ovnav.policy.image_encoder``, ``REGIONS`` more vectors), added through their own Linear

@@ -10,7 +10,9 @@ Inputs:  image_features (N, Di) f32 (Di: ``PolicyConfig.image_feature_dim``, wit
          visit and turn codes included when the policy takes them), goal_mask (N, 224, 224)
          f32, positions (N,) i64, tokens (N, W, C) f32, token_positions (N, W) i64, valid (N, W) bool,
          and for a policy with the goal-depth input goal_depth_m (N,) f32 (metres, NaN = not seen), for one with the
-         free-space input free_space_m (N, 2, COLUMNS) f32 (metres, ``ovnav.policy.free_space``).
+         free-space input free_space_m (N, 2, COLUMNS) f32 (metres, ``ovnav.policy.free_space``), for one with the
+         pose input pose (N, 3) f32 ([forward_m, left_m, heading_rad] in the episode's start frame,
+         ``ovnav.nav.episode_pose``).
 Outputs: logits (N, A), values (N,), tokens_out, token_positions_out, valid_out (same as the caches).
 
 Uses torch's TorchScript-based exporter (``dynamo=False``, deprecated since torch 2.9): the newer
@@ -28,7 +30,8 @@ from ovnav.policy import free_space
 from ovnav.policy.model import OVSegDT
 
 INPUTS = ("image_features", "text", "prev_action", "goal_mask", "positions", "tokens", "token_positions", "valid")
-"""The step graph's inputs; ``input_names`` adds ``goal_depth_m`` and ``free_space_m`` for a policy with them."""
+"""The step graph's inputs; ``input_names`` adds ``goal_depth_m``, ``free_space_m`` and ``pose`` for a policy with
+them."""
 OUTPUTS = ("logits", "values", "tokens_out", "token_positions_out", "valid_out")
 OPSET = 17
 
@@ -36,7 +39,7 @@ OPSET = 17
 def input_names(model: OVSegDT) -> tuple[str, ...]:
     """The exported graph's input names, in ``OVSegDT.step``'s argument order."""
     return (INPUTS + (("goal_depth_m",) if model.cfg.goal_depth_input else ())
-            + (("free_space_m",) if model.cfg.free_space_input else ()))
+            + (("free_space_m",) if model.cfg.free_space_input else ()) + (("pose",) if model.cfg.pose_input else ()))
 
 
 class _StepGraph(torch.nn.Module):
@@ -49,19 +52,21 @@ class _StepGraph(torch.nn.Module):
 
 
 def step_by_name(model: OVSegDT, inputs: tuple[torch.Tensor, ...] | list[torch.Tensor]) -> tuple[torch.Tensor, ...]:
-    """``model.step`` on inputs in ``input_names`` order (the optional depth inputs passed by name)."""
+    """``model.step`` on inputs in ``input_names`` order (the optional inputs passed by name)."""
     n = len(INPUTS)
     return model.step(*inputs[:n], **dict(zip(input_names(model)[n:], inputs[n:])))
 
 
 def example_inputs(model: OVSegDT, n_envs: int, steps_done: int = 0, seed: int = 0) -> tuple[torch.Tensor, ...]:
     """Random step inputs for ``n_envs`` environments with empty caches at step ``steps_done`` (``input_names``;
-    goal distances in [0, 5) m, the first environment's NaN; free distances in [0, 6) m)."""
+    goal distances in [0, 5) m, the first environment's NaN; free distances in [0, 6) m; poses within 5 m of the
+    start, any heading)."""
     cfg = model.cfg
     g = torch.Generator().manual_seed(seed)
     tokens, token_positions, valid = model.empty_window(n_envs)
     depth = (5.0 * torch.rand(n_envs, generator=g)).index_fill(0, torch.tensor([0]), float("nan"))
     free = 6.0 * torch.rand(n_envs, 2, free_space.COLUMNS, generator=g)
+    pose = (torch.rand(n_envs, 3, generator=g) * 2 - 1) * torch.tensor([5.0, 5.0, torch.pi])
     return (
         torch.randn(n_envs, cfg.image_feature_dim, generator=g),
         torch.nn.functional.normalize(torch.randn(n_envs, cfg.text_dim, generator=g), dim=-1),
@@ -69,7 +74,8 @@ def example_inputs(model: OVSegDT, n_envs: int, steps_done: int = 0, seed: int =
         (torch.rand(n_envs, cfg.mask_px, cfg.mask_px, generator=g) > 0.8).float(),
         torch.full((n_envs,), steps_done, dtype=torch.long),
         tokens, token_positions, valid,
-    ) + ((depth,) if cfg.goal_depth_input else ()) + ((free,) if cfg.free_space_input else ())
+    ) + ((depth,) if cfg.goal_depth_input else ()) + ((free,) if cfg.free_space_input else ()) + (
+        (pose,) if cfg.pose_input else ())
 
 
 def export_onnx(model: OVSegDT, path: str | Path, n_envs: int = 1) -> Path:

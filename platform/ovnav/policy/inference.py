@@ -58,15 +58,17 @@ class PolicyRunner:
     @torch.no_grad()
     def act(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
             goal_mask: torch.Tensor, done: torch.Tensor | None = None,
-            goal_depth_m: torch.Tensor | None = None,
-            free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+            goal_depth_m: torch.Tensor | None = None, free_space_m: torch.Tensor | None = None,
+            pose: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """One step for every environment.
 
         image_features (N, Di) float (from ``FrozenImageEncoder.features``); text (N, Dt) float;
         prev_action (N,) long tokens (0 at an episode's first step); goal_mask (N, 224, 224)
         float/uint8; done (N,) bool: the environment starts a new episode at this step; goal_depth_m (N,)
         float metres, NaN = not seen, for a policy with the goal-depth input, and free_space_m (N, 2, COLUMNS)
-        float metres for one with the free-space input (``OVSegDT.tokens``). Returns logits (N, A) and values (N,).
+        float metres for one with the free-space input, and pose (N, 3) [forward_m, left_m, heading_rad] in the
+        episode's start frame for one with the pose input (``OVSegDT.tokens``). Returns logits (N, A) and values
+        (N,).
         """
         if done is not None:
             self.reset(done)
@@ -74,8 +76,10 @@ class PolicyRunner:
         d = self.device
         depth = None if goal_depth_m is None else goal_depth_m.to(d)
         free = None if free_space_m is None else free_space_m.to(d)
+        where = None if pose is None else pose.to(d)
         logits, values, *self.cache = step(image_features.to(d), text.to(d), prev_action.to(d), goal_mask.to(d),
-                                           self.step_index, *self.cache, goal_depth_m=depth, free_space_m=free)
+                                           self.step_index, *self.cache, goal_depth_m=depth, free_space_m=free,
+                                           pose=where)
         self.step_index = self.step_index + 1
         return logits, values
 
@@ -83,20 +87,23 @@ class PolicyRunner:
 @torch.no_grad()
 def window_logits(model: OVSegDT, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                   goal_mask: torch.Tensor, step: int,
-                  goal_depth_m: torch.Tensor | None = None,
-                  free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                  goal_depth_m: torch.Tensor | None = None, free_space_m: torch.Tensor | None = None,
+                  pose: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """The reference for step ``step`` of an episode: recompute the last ``context`` steps at once.
 
     Arguments hold the episode so far for N environments: image_features (N, T, Di), text (N, Dt),
     prev_action (N, T), goal_mask (N, T, 224, 224), goal_depth_m (N, T) with the goal-depth input,
-    free_space_m (N, T, 2, COLUMNS) with the free-space input, with T > step. Position ids are the true step
-    indices ``max(0, step - context + 1) .. step``. Returns logits (N, A) and values (N,) of ``step``.
+    free_space_m (N, T, 2, COLUMNS) with the free-space input, pose (N, T, 3) with the pose input, with T > step.
+    Position ids are the true step indices ``max(0, step - context + 1) .. step``. Returns logits (N, A) and values
+    (N,) of ``step``.
     """
     start = max(0, step - model.cfg.context + 1)
     n = prev_action.shape[0]
     positions = torch.arange(start, step + 1, device=prev_action.device).expand(n, -1)
     depth = None if goal_depth_m is None else goal_depth_m[:, start:step + 1]
     free = None if free_space_m is None else free_space_m[:, start:step + 1]
+    where = None if pose is None else pose[:, start:step + 1]
     out = model(image_features[:, start:step + 1], text, prev_action[:, start:step + 1],
-                goal_mask[:, start:step + 1], positions, with_seg=False, goal_depth_m=depth, free_space_m=free)
+                goal_mask[:, start:step + 1], positions, with_seg=False, goal_depth_m=depth, free_space_m=free,
+                pose=where)
     return out.logits[:, -1], out.values[:, -1]

@@ -10,6 +10,7 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
     -> Linear -> 512   (+ Linear(goal-depth features) with ``goal_depth_input``, ``ovnav.policy.goal_depth``)
                        (+ Linear(quadrant image features) with ``image_regions``, ``ovnav.policy.image_encoder``)
                        (+ Linear(free-space features) with ``free_space_input``, ``ovnav.policy.free_space``)
+                       (+ Linear(pose features) with ``pose_input``, ``ovnav.policy.pose_input``)
 
 then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
 512-d output: actor Linear -> action logits (categorical), critic Linear -> value, and the auxiliary
@@ -30,7 +31,7 @@ from torch import nn
 from ovnav.errors import UserError
 from ovnav.nav.turns import CODES as TURN_CODES
 from ovnav.nav.visits import CODES as VISIT_CODES
-from ovnav.policy import free_space, goal_depth
+from ovnav.policy import free_space, goal_depth, pose_input
 from ovnav.policy.config import PolicyConfig, preset
 from ovnav.policy.mask_encoder import GoalMaskEncoder
 from ovnav.policy.seg_head import SegmentationHead
@@ -81,6 +82,8 @@ class OVSegDT(nn.Module):
                                        if cfg.image_regions else None)
         self.free_space_embedding = (nn.Linear(free_space.FEATURES, cfg.d_model, bias=False)
                                      if cfg.free_space_input else None)
+        self.pose_embedding = (nn.Linear(pose_input.FEATURES, cfg.d_model, bias=False) if cfg.pose_input
+                               else None)
         self.transformer = CausalTransformer(cfg.d_model, cfg.n_layers, cfg.n_heads, cfg.mlp_hidden,
                                              cfg.rope_base, cfg.norm_eps, cfg.dropout)
         self.image_dropout = nn.Dropout(cfg.dropout)
@@ -97,7 +100,7 @@ class OVSegDT(nn.Module):
 
     def tokens(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                goal_mask: torch.Tensor, goal_depth_m: torch.Tensor | None = None,
-               free_space_m: torch.Tensor | None = None) -> torch.Tensor:
+               free_space_m: torch.Tensor | None = None, pose: torch.Tensor | None = None) -> torch.Tensor:
         """Fuse one step's inputs; every argument has the same leading dims L (e.g. (B, T) or (N,)).
 
         image_features (*L, cfg.image_feature_dim) float (Di, or Di * (1 + REGIONS) with ``cfg.image_regions``:
@@ -105,7 +108,9 @@ class OVSegDT(nn.Module):
         [0, cfg.prev_embedding_rows) (``PolicyConfig.step_token``); goal_mask (*L, 224, 224) float or uint8;
         goal_depth_m (*L,) float metres, NaN = not seen (``goal_depth.goal_depth_m``), needed exactly when
         ``cfg.goal_depth_input``; free_space_m (*L, 2, free_space.COLUMNS) float metres
-        (``free_space.free_space_m``), needed exactly when ``cfg.free_space_input`` -> (*L, C).
+        (``free_space.free_space_m``), needed exactly when ``cfg.free_space_input``; pose (*L, 3) float
+        [forward_m, left_m, heading_rad] in the episode's start frame (``ovnav.nav.episode_pose``), needed
+        exactly when ``cfg.pose_input`` -> (*L, C).
         """
         if (goal_depth_m is None) == self.cfg.goal_depth_input:
             raise UserError("this policy takes the goal-depth input; pass goal_depth_m" if self.cfg.goal_depth_input
@@ -113,6 +118,9 @@ class OVSegDT(nn.Module):
         if (free_space_m is None) == self.cfg.free_space_input:
             raise UserError("this policy takes the free-space input; pass free_space_m" if self.cfg.free_space_input
                             else "this policy has no free-space input; do not pass free_space_m")
+        if (pose is None) == self.cfg.pose_input:
+            raise UserError("this policy takes the pose input; pass pose" if self.cfg.pose_input
+                            else "this policy has no pose input; do not pass pose")
         if image_features.shape[-1] != self.cfg.image_feature_dim:
             raise UserError(f"image features are {image_features.shape[-1]}-d, but this policy takes "
                             f"{self.cfg.image_feature_dim}-d ({self.cfg.image_encoder}"
@@ -135,24 +143,27 @@ class OVSegDT(nn.Module):
             fused = fused + self.image_region_embedding(image_features[..., di:])
         if self.free_space_embedding is not None:
             fused = fused + self.free_space_embedding(free_space.free_space_features(free_space_m))
+        if self.pose_embedding is not None:
+            fused = fused + self.pose_embedding(pose_input.pose_features(pose))
         return fused
 
     def forward(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                 goal_mask: torch.Tensor, positions: torch.Tensor, valid: torch.Tensor | None = None,
                 segment_ids: torch.Tensor | None = None, with_seg: bool = True,
-                goal_depth_m: torch.Tensor | None = None, free_space_m: torch.Tensor | None = None) -> PolicyOutput:
+                goal_depth_m: torch.Tensor | None = None, free_space_m: torch.Tensor | None = None,
+                pose: torch.Tensor | None = None) -> PolicyOutput:
         """A chunk of steps at once (training, or the full-window reference of inference).
 
         image_features (B, T, cfg.image_feature_dim); text (B, T, Dt) or (B, Dt) (one goal per chunk); prev_action
         (B, T) long; goal_mask (B, T, 224, 224) float/uint8; positions (B, T) long, contiguous per
         episode (the trainer adds a random offset in [0, 500 - T]); valid (B, T) bool, False =
         padding; segment_ids (B, T) long, tokens attend only within their segment (episode);
-        goal_depth_m (B, T) float and free_space_m (B, T, 2, COLUMNS) float (``tokens``).
+        goal_depth_m (B, T) float, free_space_m (B, T, 2, COLUMNS) float and pose (B, T, 3) float (``tokens``).
         """
         b, t = prev_action.shape
         if text.dim() == 2:
             text = text[:, None, :].expand(b, t, -1)
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (B, T, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m, pose)  # (B,T,C)
         allowed = attention_allowed(positions, self.cfg.context, valid, segment_ids)
         hidden = self.transformer(x, positions.long(), allowed)  # (B, T, C)
         seg = self.seg_logits(hidden) if with_seg else None
@@ -179,7 +190,8 @@ class OVSegDT(nn.Module):
     def step(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
              goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor, token_positions: torch.Tensor,
              valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None,
-             free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+             free_space_m: torch.Tensor | None = None,
+             pose: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """One step for N environments; exactly the chunk forward over each one's last ``context`` steps.
 
         Only the new step is encoded (mask encoder + fusion: the expensive, per-step part); its
@@ -189,11 +201,11 @@ class OVSegDT(nn.Module):
 
         image_features (N, cfg.image_feature_dim); text (N, Dt); prev_action (N,) long; goal_mask (N, 224, 224);
         positions (N,) long = each environment's step index in its episode; tokens, token_positions,
-        valid as from ``empty_window`` (valid cleared where a new episode starts); goal_depth_m (N,) and free_space_m
-        (N, 2, COLUMNS) (``tokens``).
+        valid as from ``empty_window`` (valid cleared where a new episode starts); goal_depth_m (N,), free_space_m
+        (N, 2, COLUMNS) and pose (N, 3) (``tokens``).
         Returns logits (N, A), values (N,), tokens, token_positions, valid.
         """
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m, pose)  # (N, C)
         return self.step_token(x, positions, tokens, token_positions, valid)
 
     def step_token(self, x: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
@@ -228,18 +240,18 @@ class OVSegDT(nn.Module):
                         goal_mask: torch.Tensor, positions: torch.Tensor, tokens: torch.Tensor,
                         token_positions: torch.Tensor, valid: torch.Tensor, k_cache: torch.Tensor,
                         v_cache: torch.Tensor, kv_valid: torch.Tensor,
-                        goal_depth_m: torch.Tensor | None = None,
-                        free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+                        goal_depth_m: torch.Tensor | None = None, free_space_m: torch.Tensor | None = None,
+                        pose: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """``step``'s result (the window forward) at about ``step_kv``'s cost while episodes are young.
 
         Both caches are kept: the per-layer KV cache answers for environments whose step index is
         below ``context`` (there it equals the window exactly), and the window transformer runs
         only for the environments whose window has slid. Arguments as ``step`` followed by the
-        ``empty_kv_cache`` triple (and ``goal_depth_m``, ``free_space_m`` as in ``step``); returns logits (N, A),
-        values (N,), then the six cache tensors.
+        ``empty_kv_cache`` triple (and ``goal_depth_m``, ``free_space_m``, ``pose`` as in ``step``); returns logits
+        (N, A), values (N,), then the six cache tensors.
         """
         positions = positions.long()
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m, pose)  # (N, C)
         hidden, k_cache, v_cache, kv_valid = self.transformer.step(x, positions, k_cache, v_cache, kv_valid)
         tokens, token_positions, valid = self._write_window(x, positions, tokens, token_positions, valid)
         slid = torch.nonzero(positions >= self.cfg.context)[:, 0]  # (S,)
@@ -260,7 +272,8 @@ class OVSegDT(nn.Module):
     def step_kv(self, image_features: torch.Tensor, text: torch.Tensor, prev_action: torch.Tensor,
                 goal_mask: torch.Tensor, positions: torch.Tensor, k_cache: torch.Tensor, v_cache: torch.Tensor,
                 valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None,
-                free_space_m: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+                free_space_m: torch.Tensor | None = None,
+             pose: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """One step against a per-layer sliding-window KV cache (the usual LLM decoding cache).
 
         Cheaper than ``step`` (one query per layer), and identical to it for the first ``context``
@@ -269,7 +282,7 @@ class OVSegDT(nn.Module):
         the receptive field grows to n_layers x (context - 1) steps, which training chunks never
         show. Arguments as ``step`` with k/v_cache, valid from ``empty_kv_cache``.
         """
-        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m)  # (N, C)
+        x = self.tokens(image_features, text, prev_action, goal_mask, goal_depth_m, free_space_m, pose)  # (N, C)
         hidden, k_cache, v_cache, valid = self.transformer.step(x, positions.long(), k_cache, v_cache, valid)
         return self.action_logits(hidden), self.critic(hidden)[:, 0], k_cache, v_cache, valid
 
@@ -346,13 +359,20 @@ def with_free_space_input(model: OVSegDT) -> OVSegDT:
                                         "--free-space-input")
 
 
+def with_pose_input(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` that also takes the pose in the episode's start frame (``PolicyConfig.pose_input``) and
+    computes the same function: its ``pose_embedding`` starts at zero, so fine-tuning starts from the trained
+    policy."""
+    return _with_zero_initialised_input(model, "pose_input", "pose_embedding", "the pose input", "--pose-input")
+
+
 def build_policy(cfg: PolicyConfig | str) -> OVSegDT:
     """A randomly initialised network from a config or a preset name (``ovsegdt-siglip``, ``cpu-small`` ...)."""
     return OVSegDT(preset(cfg) if isinstance(cfg, str) else cfg)
 
 
 COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "goal_depth_embedding", "image_region_embedding",
-              "free_space_embedding", "transformer", "actor", "critic", "seg_head")
+              "free_space_embedding", "pose_embedding", "transformer", "actor", "critic", "seg_head")
 
 
 def parameter_counts(cfg: PolicyConfig | str) -> dict:

@@ -5,8 +5,9 @@ Observation (the env's contract): ``rgb`` (H, W, 3) uint8, ``goal_mask`` (H, W) 
 policy that takes the bump (``PolicyConfig.bump_input``) ``bumped`` 0/1, and for one that takes the goal depth
 (``PolicyConfig.goal_depth_input``) ``depth_m`` (H, W) float32 metres, registered to ``goal_mask`` (also for one that
 takes the free space, ``PolicyConfig.free_space_input``), and for one that takes the visit code
-(``PolicyConfig.visit_input``) the odometry pose ``odom.x_m``, ``odom.y_m``, ``odom.yaw_rad`` (the navigator keeps
-the episode's positions, ``ovnav.nav.visits``). A policy that takes the turn code (``PolicyConfig.turn_input``)
+(``PolicyConfig.visit_input``) or the pose (``PolicyConfig.pose_input``) the odometry pose ``odom.x_m``, ``odom.y_m``,
+``odom.yaw_rad`` (the navigator keeps the episode's positions, ``ovnav.nav.visits``, and its first pose, the origin
+of the start frame, ``ovnav.nav.episode_pose``). A policy that takes the turn code (``PolicyConfig.turn_input``)
 needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
 (``ovnav.nav.turns``), as the env does.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
@@ -21,6 +22,7 @@ import torch
 from torch.nn import functional as F
 
 from ovnav.errors import UserError
+from ovnav.nav.episode_pose import EpisodePose
 from ovnav.nav.turns import TurnCount
 from ovnav.nav.visits import VisitMemory
 from ovnav.policy.free_space import free_space_m
@@ -28,7 +30,7 @@ from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.inference import PolicyRunner
 
 ODOMETRY_KEYS = ("odom.x_m", "odom.y_m", "odom.yaw_rad")
-"""The pose a policy with the visit input reads (``ovnav.hal.contract.ODOMETRY_FEATURES``)."""
+"""The pose a policy with the visit or the pose input reads (``ovnav.hal.contract.ODOMETRY_FEATURES``)."""
 
 
 def squash_mask(mask: np.ndarray | torch.Tensor, size_px: int) -> torch.Tensor:
@@ -68,6 +70,7 @@ class NavigationPolicy:
         self._generator = torch.Generator().manual_seed(seed)
         self._visit_memory = VisitMemory()
         self._turn_count = TurnCount()
+        self._episode_pose = EpisodePose()
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (clears the step cache); with ``seed``, its sampled actions are drawn from it,
@@ -75,6 +78,7 @@ class NavigationPolicy:
         self.runner.reset()
         self._visit_memory.reset()
         self._turn_count.reset()
+        self._episode_pose.reset()
         if seed is not None:
             self._generator.manual_seed(seed)
 
@@ -101,8 +105,11 @@ class NavigationPolicy:
             depth = torch.from_numpy(goal_depth_m(obs["depth_m"], obs["goal_mask"]))
         if self.config.free_space_input:
             free = torch.from_numpy(free_space_m(obs["depth_m"]))
+        pose = None
+        if self.config.pose_input:
+            pose = torch.from_numpy(self._episode_pose.observe(*self._odometry(obs, "pose")))[None]
         logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth,
-                                         free_space_m=free)
+                                         free_space_m=free, pose=pose)
         action = choose_action(logits[0], self.temperature, self._generator)
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
 
@@ -110,11 +117,17 @@ class NavigationPolicy:
         """The step's visit code from the observation's odometry (0 for a policy without the visit input)."""
         if not self.config.visit_input:
             return 0
+        return self._visit_memory.observe(*self._odometry(obs, "visit"))
+
+    @staticmethod
+    def _odometry(obs: dict[str, Any], what: str) -> tuple[float, float, float]:
+        """The observation's odometry pose (x_m, y_m, yaw_rad), which the policy's ``what`` input needs."""
         missing = [k for k in ODOMETRY_KEYS if obs.get(k) is None]
         if missing:
-            raise UserError(f"this policy takes the visit input, but the observation has no {', '.join(missing)}; "
+            raise UserError(f"this policy takes the {what} input, but the observation has no {', '.join(missing)}; "
                             "give the odometry pose (metres, radians) as the robot backends and the simulator do")
-        return self._visit_memory.observe(*(float(obs[k]) for k in ODOMETRY_KEYS))
+        x, y, yaw = (float(obs[k]) for k in ODOMETRY_KEYS)
+        return x, y, yaw
 
     def act(self, obs: dict[str, Any], env: Any = None) -> int:
         """The action index for ``obs`` (``env`` is accepted for the evaluator's interface and unused)."""

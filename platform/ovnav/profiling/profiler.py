@@ -118,14 +118,14 @@ def profile_policy(req: ProfileRequest) -> tuple[dict, np.ndarray]:
     mask = step.mask_tensor(goal_mask)
     features = step.image_features(x)
     mask_feature = step.mask_feature(mask)
-    goal_depth, free_space = step.goal_depth(x, goal_mask), step.free_space(x)
-    token = step.token(features, text, mask_feature, goal_depth, free_space)
+    goal_depth, free_space, pose = step.goal_depth(x, goal_mask), step.free_space(x), step.pose(x)
+    token = step.token(features, text, mask_feature, goal_depth, free_space, pose)
     hidden = torch.zeros(1, policy.cfg.d_model, device=req.device)
     components = {
         "segmenter": (lambda: step.goal_mask(x), getattr(step.segmenter, "network", None)),
         "image_encoder": (lambda: step.image_features(x), encoder.network),
         "mask_encoder": (lambda: step.mask_feature(step.mask_tensor(goal_mask)), policy.goal_mask_encoder),
-        "fusion": (lambda: step.token(features, text, mask_feature, goal_depth, free_space), policy.fusion),
+        "fusion": (lambda: step.token(features, text, mask_feature, goal_depth, free_space, pose), policy.fusion),
         "transformer": (lambda: step.transformer(token), policy.transformer),
         "heads": (lambda: step.heads(hidden), None),
     }

@@ -19,6 +19,7 @@ from ovnav.policy.goal_depth import goal_depth_features, goal_depth_m
 from ovnav.policy.inference import CACHE_MODES
 from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder, encoder_spec
 from ovnav.policy.model import OVSegDT, build_policy
+from ovnav.policy.pose_input import pose_features
 from ovnav.scenes.vocabulary import by_key, category_id
 
 SEGMENTATION_SOURCES = ("gt", "yoloe", "embedded")
@@ -38,6 +39,9 @@ class StepInputs:
     """(1, Dt) float32."""
     depth_m: np.ndarray | None = None
     """(H, W) float32 metres (what a policy with the goal-depth input reads under the goal mask)."""
+    pose: np.ndarray = field(default_factory=lambda: np.zeros(3, np.float32))
+    """(3,) float32 [forward_m, left_m, heading_rad] in the episode's start frame (what a policy with the pose input
+    reads; ``ovnav.nav.episode_pose``); the start by default."""
 
 
 def load_policy(policy: str) -> tuple[OVSegDT, str]:
@@ -133,6 +137,12 @@ class StepModel:
             raise UserError("this policy takes the free space; give StepInputs.depth_m")
         return torch.from_numpy(free_space_m(x.depth_m)).to(self.device)
 
+    def pose(self, x: StepInputs) -> torch.Tensor | None:
+        """(1, 3) start-frame pose, or None for a policy without that input."""
+        if not self.policy.cfg.pose_input:
+            return None
+        return torch.as_tensor(x.pose, dtype=torch.float32, device=self.device)[None]
+
     @torch.no_grad()
     def image_features(self, x: StepInputs) -> torch.Tensor:
         with self._autocast():
@@ -145,9 +155,10 @@ class StepModel:
 
     @torch.no_grad()
     def token(self, features: torch.Tensor, text: torch.Tensor, mask_feature: torch.Tensor,
-              goal_depth: torch.Tensor | None = None, free_space: torch.Tensor | None = None) -> torch.Tensor:
-        """The fused step token (1, C); ``goal_depth`` from ``goal_depth`` and ``free_space`` from ``free_space``
-        for a policy with those inputs."""
+              goal_depth: torch.Tensor | None = None, free_space: torch.Tensor | None = None,
+              pose: torch.Tensor | None = None) -> torch.Tensor:
+        """The fused step token (1, C); ``goal_depth`` from ``goal_depth``, ``free_space`` from ``free_space`` and
+        ``pose`` from ``pose`` for a policy with those inputs."""
         p = self.policy
         prev = torch.zeros(1, dtype=torch.long, device=self.device)
         di = p.cfg.image_dim
@@ -160,6 +171,8 @@ class StepModel:
                 token = token + p.image_region_embedding(features[:, di:])
             if p.free_space_embedding is not None:
                 token = token + p.free_space_embedding(free_space_features(free_space))
+            if p.pose_embedding is not None:
+                token = token + p.pose_embedding(pose_features(pose))
             return token
 
     @torch.no_grad()
@@ -189,7 +202,7 @@ class StepModel:
         mask = self.mask_tensor(goal_mask)
         features = self.image_features(x)
         token = self.token(features, x.text_embedding.to(self.device), self.mask_feature(mask),
-                           self.goal_depth(x, goal_mask), self.free_space(x))
+                           self.goal_depth(x, goal_mask), self.free_space(x), self.pose(x))
         logits = self.transformer(token)
         self.step_index += 1
         if self.step_index == self.policy.cfg.max_positions:
