@@ -1,16 +1,19 @@
 """Checks shared by the tests of inputs that a trained network is given later through a zero-initialised Linear
 (``_with_zero_initialised_input``: the goal depth, the free space)."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
+from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.cli import main
 from ovnav.errors import UserError
-from ovnav.policy.checkpoint import save_checkpoint
-from ovnav.policy.model import build_policy
+from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.policy.checkpoint import load_checkpoint, read_config, save_checkpoint
+from ovnav.policy.model import OVSegDT, build_policy
 from ovnav.policy.navigator import NavigationPolicy
 
 
@@ -34,6 +37,20 @@ def check_starts_as_the_same_function(model, grow, x: dict, name: str, values: t
         model(**x, **{name: first})
     with pytest.raises(UserError, match=f"already takes the {what}"):
         grow(grown)
+
+
+def check_train_init_adds(tmp_path: Path, flag: str, module: str, *options: str, steps: int = 8) -> OVSegDT:
+    """A run ``--init`` from the tiny network with the bump input and ``options`` (which ask for the input ``flag``, a
+    ``PolicyConfig`` field): its network is the checkpoint's with ``flag`` set and ``module`` at zero, and the short
+    run ends with that config; returns the trained network."""
+    path, settings = bump_checkpoint_settings(tmp_path, flag)
+    config = policy_config_of(settings)
+    assert config == dataclasses.replace(load_checkpoint(path).config, **{flag: True})
+    network = init_network(settings)
+    assert network.cfg == config and not getattr(network, module).weight.any()
+    assert finetune(tmp_path, path, *options, steps=steps) == 0
+    assert read_config(tmp_path / "run" / "policy") == config
+    return load_checkpoint(tmp_path / "run" / "policy").model
 
 
 def check_navigator_reads_the_depth(policy_dir: Path, mask: np.ndarray, depths_m: tuple[float, float]) -> None:

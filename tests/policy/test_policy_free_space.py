@@ -11,12 +11,9 @@ import pytest
 import torch
 
 from added_input import (check_navigator_reads_the_depth, check_runs_and_replays, check_starts_as_the_same_function,
-                         grown_policy_dir)
+                         check_train_init_adds, grown_policy_dir)
 from policy_chunks import random_chunk
-from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.errors import UserError
-from ovnav.learning.train_cli import init_network, policy_config_of
-from ovnav.policy.checkpoint import read_config
 from ovnav.policy.config import config_from_dict, preset
 from ovnav.policy.export import INPUTS, check_onnx, export_onnx
 from ovnav.policy.free_space import COLUMNS, FEATURES, free_space_features, free_space_m
@@ -68,15 +65,8 @@ def test_with_free_space_input_starts_as_the_same_function():
 
 
 def test_train_init_with_free_space_input(tmp_path):
-    path, settings = bump_checkpoint_settings(tmp_path, "free_space_input")
-    config = policy_config_of(settings)
-    assert config.free_space_input and config.bump_input and not config.goal_depth_input
-    network = init_network(settings)
-    assert network.cfg == config and not network.free_space_embedding.weight.any()
-
-    assert finetune(tmp_path, path, "--free-space-input", "--free-space-lr-scale", "30") == 0
-    trained = read_config(tmp_path / "run" / "policy")
-    assert trained == config
+    check_train_init_adds(tmp_path, "free_space_input", "free_space_embedding", "--free-space-input",
+                          "--free-space-lr-scale", "30")
 
 
 def test_navigator_reads_the_free_space_and_refuses_observations_without_depth(tmp_path):

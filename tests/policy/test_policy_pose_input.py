@@ -11,12 +11,10 @@ import onnx
 import pytest
 import torch
 
-from added_input import check_runs_and_replays, check_starts_as_the_same_function, grown_policy_dir
+from added_input import (check_runs_and_replays, check_starts_as_the_same_function, check_train_init_adds,
+                         grown_policy_dir)
 from policy_chunks import random_chunk
-from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.errors import UserError
-from ovnav.learning.train_cli import init_network, policy_config_of
-from ovnav.policy.checkpoint import load_checkpoint, read_config
 from ovnav.policy.config import preset
 from ovnav.policy.export import INPUTS, check_onnx, export_onnx
 from ovnav.policy.model import OVSegDT, build_policy, with_pose_input
@@ -50,15 +48,9 @@ def test_with_pose_input_starts_as_the_same_function():
 
 
 def test_train_init_with_pose_input(tmp_path):
-    path, settings = bump_checkpoint_settings(tmp_path, "pose_input")
-    config = policy_config_of(settings)
-    assert config.pose_input and config.bump_input and not config.free_space_input
-    network = init_network(settings)
-    assert network.cfg == config and not network.pose_embedding.weight.any()
-
-    assert finetune(tmp_path, path, "--pose-input", "--pose-lr-scale", "30", steps=16) == 0
-    assert read_config(tmp_path / "run" / "policy") == config
-    assert load_checkpoint(tmp_path / "run" / "policy").model.pose_embedding.weight.any()  # the input was learned
+    trained = check_train_init_adds(tmp_path, "pose_input", "pose_embedding", "--pose-input", "--pose-lr-scale", "30",
+                                    steps=16)
+    assert trained.pose_embedding.weight.any()  # the input was learned
 
 
 def test_navigator_takes_the_pose_from_odometry_in_the_episodes_start_frame(tmp_path):

@@ -29,6 +29,21 @@ from ovnav.nav.teachers import TEACHERS
 from ovnav.perception.predicted_masks import add_segmenter_arguments
 from ovnav.sim.camera import PROFILES, parse_image_size
 
+INPUT_OPTIONS = (
+    ("--bump-input", "the bump (was the last action a blocked forward move?)"),
+    ("--visit-input", "the step's visit code from odometry (back where it was? facing where it came from? not in the "
+                      "paper; ovnav.nav.visits)"),
+    ("--turn-input", "the step's turn code (how many turns since it last moved forward? not in the paper; "
+                     "ovnav.nav.turns)"),
+    ("--goal-depth-input", "the goal's distance from the depth image (not in the paper; ovnav.policy.goal_depth)"),
+    ("--free-space-input", "how far the view is open in each of a few directions, from the depth image (not in the "
+                           "paper; ovnav.policy.free_space)"),
+    ("--pose-input", "its position and heading in the episode's start frame, from odometry (Habitat's GPS and "
+                     "compass; not in the paper; ovnav.nav.episode_pose)"),
+    ("--image-regions", "the image encoder's activations averaged over each quadrant of the frame (not in the paper; "
+                        "EfficientNet-Lite0 only, ovnav.policy.image_encoder)"),
+)
+"""The options that give a network another input (``PolicyConfig``'s flags), and what each input is."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,33 +69,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--teacher", default="expert", choices=tuple(TEACHERS),
                         help="teacher labelling states for DAgger (ovnav.nav.teachers)")
     parser.add_argument("--init", type=Path, default=None, help="start from this policy checkpoint directory")
-    parser.add_argument("--bump-input", action="store_true",
-                        help="the network also takes the bump (was the last action a blocked forward move?); with "
-                             "--init, the checkpoint's network gains that input and starts computing the same function")
-    parser.add_argument("--visit-input", action="store_true",
-                        help="the network also takes the step's visit code from odometry (back where it was? facing "
-                             "where it came from? not in the paper; ovnav.nav.visits); with --init, the checkpoint's "
-                             "network gains that input and starts computing the same function")
-    parser.add_argument("--turn-input", action="store_true",
-                        help="the network also takes the step's turn code (how many turns since it last moved forward? "
-                             "not in the paper; ovnav.nav.turns); with --init, the checkpoint's network gains that "
-                             "input and starts computing the same function")
-    parser.add_argument("--goal-depth-input", action="store_true",
-                        help="the network also takes the goal's distance from the depth image (not in the paper; "
-                             "ovnav.policy.goal_depth); with --init, the checkpoint's network gains that input and "
-                             "starts computing the same function")
-    parser.add_argument("--free-space-input", action="store_true",
-                        help="the network also takes how far the view is open in each of a few directions, from the "
-                             "depth image (not in the paper; ovnav.policy.free_space); with --init, the checkpoint's "
-                             "network gains that input and starts computing the same function")
-    parser.add_argument("--pose-input", action="store_true",
-                        help="the network also takes its position and heading in the episode's start frame, from "
-                             "odometry (Habitat's GPS and compass; not in the paper; ovnav.nav.episode_pose); with "
-                             "--init, the checkpoint's network gains that input and starts computing the same function")
-    parser.add_argument("--image-regions", action="store_true",
-                        help="the network also takes the image encoder's activations averaged over each quadrant of "
-                             "the frame (not in the paper; EfficientNet-Lite0 only, ovnav.policy.image_encoder); with "
-                             "--init, the checkpoint's network gains that input and starts computing the same function")
+    for option, takes in INPUT_OPTIONS:
+        parser.add_argument(option, action="store_true",
+                            help=f"the network also takes {takes}; with --init, the checkpoint's network gains that "
+                                 "input and starts computing the same function")
     parser.add_argument("--context", type=int, default=None, metavar="STEPS",
                         help="steps the network attends to: its window at inference and the longest training chunk "
                              "(--context-length follows the window, this one or the --init checkpoint's, unless "
