@@ -273,7 +273,7 @@ class OVSegDT(nn.Module):
                 goal_mask: torch.Tensor, positions: torch.Tensor, k_cache: torch.Tensor, v_cache: torch.Tensor,
                 valid: torch.Tensor, goal_depth_m: torch.Tensor | None = None,
                 free_space_m: torch.Tensor | None = None,
-             pose: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+                pose: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
         """One step against a per-layer sliding-window KV cache (the usual LLM decoding cache).
 
         Cheaper than ``step`` (one query per layer), and identical to it for the first ``context``
