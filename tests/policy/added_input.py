@@ -1,5 +1,5 @@
 """Checks shared by the tests of inputs that a trained network is given later through a zero-initialised Linear
-(``_with_zero_initialised_input``: the goal depth, the free space)."""
+(``_with_zero_initialised_input``: the goal depth, the free space, the pose)."""
 
 import dataclasses
 from pathlib import Path

@@ -11,12 +11,11 @@ import pytest
 import torch
 
 from added_input import (check_navigator_reads_the_depth, check_runs_and_replays, check_starts_as_the_same_function,
-                         grown_policy_dir)
+                         check_train_init_adds, grown_policy_dir)
 from policy_chunks import random_chunk
-from tiny_finetune import bump_checkpoint_settings, finetune
 from ovnav.cli import main
 from ovnav.errors import UserError
-from ovnav.learning.train_cli import init_network, policy_config_of
+from ovnav.learning.train_cli import policy_config_of
 from ovnav.paths import REPO_ROOT
 from ovnav.policy.checkpoint import read_config
 from ovnav.policy.config import config_from_dict, preset
@@ -66,15 +65,9 @@ def test_with_goal_depth_input_starts_as_the_same_function():
 
 
 def test_train_init_with_goal_depth_input(tmp_path):
-    path, settings = bump_checkpoint_settings(tmp_path, "goal_depth_input")
-    config = policy_config_of(settings)
-    assert config.goal_depth_input and config.bump_input
-    network = init_network(settings)
-    assert network.cfg == config and not network.goal_depth_embedding.weight.any()
+    check_train_init_adds(tmp_path, "goal_depth_input", "goal_depth_embedding", "--goal-depth-input",
+                          "--goal-depth-lr-scale", "30")
     assert policy_config_of({"policy": "tiny", "goal_depth_input": True}).goal_depth_input
-
-    assert finetune(tmp_path, path, "--goal-depth-input", "--goal-depth-lr-scale", "30") == 0
-    assert read_config(tmp_path / "run" / "policy") == config
 
 
 def test_navigator_reads_the_goal_depth_and_refuses_observations_without_it(tmp_path):
