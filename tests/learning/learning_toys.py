@@ -98,4 +98,4 @@ class MLPAgent:
 
     def forward_chunks(self, inputs, position_ids, valid):
         h = self.network["body"](inputs["state"])
-        return self.network["actor"](h), self.network["critic"](h).squeeze(-1), torch.zeros(())
+        return self.network["actor"](h), self.network["critic"](h).squeeze(-1), {"seg": torch.zeros(())}

@@ -32,7 +32,8 @@ class TrainablePolicy(Protocol):
 
     def forward_chunks(
         self, inputs: dict[str, torch.Tensor], position_ids: torch.Tensor, valid: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    ) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
         """Training forward over padded chunks: inputs (B, L, ...), position ids (B, L) long,
-        valid (B, L) bool. Returns logits (B, L, A), values (B, L) and the auxiliary loss
-        (segmentation) averaged over the valid steps (a scalar tensor, 0 when the policy has none)."""
+        valid (B, L) bool. Returns logits (B, L, A), values (B, L) and the auxiliary losses by name, each a
+        scalar tensor averaged over the valid steps: ``seg`` (segmentation), ``goal_heading`` (``ovsegdt_agent``);
+        the update weights each by its ``TrainConfig`` coefficient (``update.AUX_LOSS_COEFS``); none is needed."""

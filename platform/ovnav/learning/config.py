@@ -49,6 +49,10 @@ class TrainConfig:
     """weight of the entropy bonus (Table B: 0.01)"""
     seg_loss_coef: float = 1.0
     """weight of the auxiliary segmentation loss L_seg (method: 1.0)"""
+    goal_heading_loss_coef: float = 0.0
+    """weight of the auxiliary goal-heading loss: cross-entropy of a head on the transformer's output against which
+    way the goal's shortest path leaves (ovnav.nav.goal_heading, computed beside the teacher's labels); above 0 a
+    new run gives its network that head (PolicyConfig.goal_heading_head); 0 = off, the paper"""
     lr: float = 2.5e-4
     """Adam learning rate (tables A, B)"""
     prev_action_lr_scale: float = 1.0
@@ -153,6 +157,7 @@ class TrainConfig:
             (self.image_regions_lr_scale > 0.0, "image_regions_lr_scale", "must be > 0"),
             (self.free_space_lr_scale > 0.0, "free_space_lr_scale", "must be > 0"),
             (self.pose_lr_scale > 0.0, "pose_lr_scale", "must be > 0"),
+            (self.goal_heading_loss_coef >= 0.0, "goal_heading_loss_coef", "must be >= 0 (0: off)"),
             (self.ealm_lambda_mode in ("ema", "per-sample"), "ealm_lambda_mode", "choose ema or per-sample"),
             (self.ealm_h_high > self.ealm_h_low, "ealm_h_high", "must exceed ealm_h_low"),
             (0.0 <= self.ealm_ema_decay < 1.0, "ealm_ema_decay", "must be in [0, 1)"),

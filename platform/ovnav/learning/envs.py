@@ -5,7 +5,8 @@
 or render contexts: the right choice when the CPU is contended).
 
 Both give the trainer batched observations with the teacher's label of each state in
-``teacher_action``; a finished env is reset at once and reports its episode's success, SPL and
+``teacher_action`` and the goal's heading code in ``goal_heading`` (``ovnav.nav.goal_heading``; -1 without a
+teacher); a finished env is reset at once and reports its episode's success, SPL and
 collisions in ``infos[i]["episode"]``. ``get_state``/``set_state`` carry the episodes in flight
 into a checkpoint, so that ``platform train --resume`` continues them exactly.
 
@@ -25,12 +26,13 @@ BATCHED_KEYS = ("rgb", "goal_mask", "goal_embedding", "prev_action", "bumped", "
                 "episode_pose")
 
 
-def stack_observations(observations: list[dict], teacher_actions: list[int],
+def stack_observations(observations: list[dict], teacher_actions: list[int], goal_headings: list[int],
                        gt_masks: list[np.ndarray | None] | None = None) -> dict[str, np.ndarray]:
-    """Per-env observation dicts -> (N, ...) arrays of ``BATCHED_KEYS`` + ``teacher_action``, and
-    ``seg_target`` (N, H, W) when every env reported its GT mask (``info["gt_goal_mask"]``)."""
+    """Per-env observation dicts -> (N, ...) arrays of ``BATCHED_KEYS`` + ``teacher_action`` + ``goal_heading``,
+    and ``seg_target`` (N, H, W) when every env reported its GT mask (``info["gt_goal_mask"]``)."""
     batch = {key: np.stack([np.asarray(o[key]) for o in observations]) for key in BATCHED_KEYS}
     batch["teacher_action"] = np.asarray(teacher_actions, dtype=np.int64)
+    batch["goal_heading"] = np.asarray(goal_headings, dtype=np.int64)
     return add_seg_target(batch, gt_masks or [])
 
 
@@ -58,16 +60,18 @@ class InProcessEnvs:
             self.envs = [wrap(env) for env in self.envs]
         self._obs: list[dict] = [{} for _ in range(num_envs)]
         self._teacher = [-1] * num_envs
+        self._goal_heading = [-1] * num_envs
         self._gt_mask: list[np.ndarray | None] = [None] * num_envs
 
     def _keep(self, i: int, obs: dict, info: dict) -> None:
         self._obs[i], self._teacher[i] = obs, int(info.get("teacher_action", -1))
+        self._goal_heading[i] = int(info.get("goal_heading", -1))
         self._gt_mask[i] = info.get("gt_goal_mask")
 
     def reset(self) -> dict[str, np.ndarray]:
         for i, env in enumerate(self.envs):
             self._keep(i, *env.reset(seed=self.seed * 1000 + i))
-        return stack_observations(self._obs, self._teacher, self._gt_mask)
+        return stack_observations(self._obs, self._teacher, self._goal_heading, self._gt_mask)
 
     def step(self, actions: np.ndarray):
         rewards = np.zeros(self.num_envs, dtype=np.float32)
@@ -84,7 +88,7 @@ class InProcessEnvs:
             else:
                 self._keep(i, obs, info)
             infos.append(info)
-        return stack_observations(self._obs, self._teacher, self._gt_mask), rewards, dones, infos
+        return stack_observations(self._obs, self._teacher, self._goal_heading, self._gt_mask), rewards, dones, infos
 
     def get_state(self) -> list[dict | None]:
         """Every env's episode in flight (``ObjectNavEnv.get_state``; a wrapper's own random draws,
@@ -131,7 +135,8 @@ class WorkerEnvs:
     def _batch(obs: dict[str, np.ndarray], infos: list[dict]) -> dict[str, np.ndarray]:
         from ovnav.nav.vector_env import teacher_actions
 
-        batch = {**{key: obs[key] for key in BATCHED_KEYS}, "teacher_action": teacher_actions(infos)}
+        batch = {**{key: obs[key] for key in BATCHED_KEYS}, "teacher_action": teacher_actions(infos),
+                 "goal_heading": teacher_actions(infos, "goal_heading")}
         return add_seg_target(batch, [info.get("gt_goal_mask") for info in infos])
 
     def reset(self) -> dict[str, np.ndarray]:

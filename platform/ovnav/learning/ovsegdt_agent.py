@@ -9,7 +9,9 @@ goal-depth input the goal's distance (``ovnav.policy.goal_depth``) from the fram
 one with the free-space input the open distance per direction (``ovnav.policy.free_space``) from its depth, and for
 one with the pose input the observation's ``episode_pose`` (``ovnav.nav.episode_pose``).
 With predicted masks as input (``seg_target`` in the observation) the segmentation target is the
-GT mask, else it is the input mask (method.md, "Segmentation head").
+GT mask, else it is the input mask (method.md, "Segmentation head"). A network with the goal-heading head also
+stores the observation's ``goal_heading`` code (``ovnav.nav.goal_heading``) as the target of its loss
+(``goal_heading_loss``: cross-entropy over the steps that have one).
 
 Acting uses ``OVSegDT.step_exact_fast`` (the window cache, answered by the KV cache while an
 episode is younger than the window), which equals the chunk forward over the last ``context``
@@ -28,6 +30,15 @@ from ovnav.policy.image_encoder import FrozenImageEncoder, build_image_encoder
 from ovnav.policy.model import OVSegDT
 from ovnav.policy.navigator import squash_mask
 from ovnav.policy.seg_head import seg_loss
+
+
+def goal_heading_loss(logits: torch.Tensor, codes: torch.Tensor) -> torch.Tensor:
+    """Mean cross-entropy of goal-heading logits (B, CODES) against codes (B,) long over the steps whose code is
+    not -1 (no teacher); a zero that still depends on ``logits`` when none has one."""
+    known = codes >= 0
+    if not bool(known.any()):
+        return 0.0 * logits.sum()
+    return torch.nn.functional.cross_entropy(logits[known.to(logits.device)], codes[known].to(logits.device))
 
 
 def resize_mask(mask: np.ndarray | torch.Tensor, size_px: int) -> torch.Tensor:
@@ -76,6 +87,8 @@ class OVSegDTAgent:
             inputs["pose"] = torch.as_tensor(np.asarray(obs["episode_pose"]), dtype=torch.float32)
         if "seg_target" in obs:
             inputs["seg_target"] = resize_mask(obs["seg_target"], cfg.mask_px)
+        if cfg.goal_heading_head and "goal_heading" in obs:
+            inputs["goal_heading"] = torch.as_tensor(np.asarray(obs["goal_heading"]), dtype=torch.long)
         return inputs
 
     STATE_KEYS = ("tokens", "positions", "valid", "k", "v", "kv_valid")
@@ -104,8 +117,11 @@ class OVSegDTAgent:
         v = valid.to(d)
         target = inputs.get("seg_target", inputs["mask"]).to(d)
         cfg = self.policy_config
-        seg = seg_loss(out.seg_logits[v], target[v], cfg.seg_points, cfg.seg_oversample, cfg.seg_importance)
-        return out.logits.cpu(), out.values.cpu(), seg.cpu()
+        aux = {"seg": seg_loss(out.seg_logits[v], target[v], cfg.seg_points, cfg.seg_oversample, cfg.seg_importance)}
+        if self.network.goal_heading_head is not None:
+            aux["goal_heading"] = goal_heading_loss(self.network.goal_heading_head(out.hidden[v]),
+                                                    inputs.get("goal_heading", torch.full(valid.shape, -1))[v.cpu()])
+        return out.logits.cpu(), out.values.cpu(), {name: loss.cpu() for name, loss in aux.items()}
 
     def _optional_inputs(self, inputs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """The network's optional keyword inputs (``goal_depth_m``, ``free_space_m``, ``pose``) that it takes, on

@@ -22,7 +22,9 @@ FIGURES: dict[str, tuple[str, list[tuple[str, str]]]] = {
     "ppo_ratio": ("PPO ratio lambda (share of the PPO action loss)", [("lambda", "")]),
     "entropy": ("Policy entropy (nats) and its EMA", [("entropy", ""), ("entropy_ema", " EMA")]),
 }
-LOSSES = [("loss/ppo_actor", "PPO actor"), ("loss/value", "critic"), ("loss/dagger", "DAgger"), ("loss/seg", "segmentation")]
+LOSSES = [("loss/ppo_actor", "PPO actor"), ("loss/value", "critic"), ("loss/dagger", "DAgger"), ("loss/seg", "segmentation"),
+          ("loss/goal_heading", "goal heading")]
+"""The panels of ``losses.png``; one that no run logged (e.g. goal heading, an optional loss) is left out."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -79,8 +81,10 @@ def draw(runs: list[Path], out_dir: Path, smooth: int = 1) -> list[Path]:
         written.append(out_dir / f"{name}.png")
         fig.savefig(written[-1], dpi=110)
         plt.close(fig)
-    fig, axes = plt.subplots(1, len(LOSSES), figsize=(4 * len(LOSSES), 3.5))
-    for ax, (key, title) in zip(axes, LOSSES):
+    losses = [(key, title) for key, title in LOSSES if any(key in m for m in data.values())] or LOSSES[:1]
+    fig, axes = plt.subplots(1, len(losses), figsize=(4 * len(losses), 3.5), squeeze=False)
+    axes = axes[0]
+    for ax, (key, title) in zip(axes, losses):
         for label, m in data.items():
             if key in m:
                 ax.plot(m["env_steps"], _smooth(m[key], smooth), label=label)

@@ -126,6 +126,7 @@ def resolve_run(args: argparse.Namespace) -> tuple[TrainConfig, dict]:
         "free_space_input": bool(args.free_space_input),
         "pose_input": bool(args.pose_input),
         "image_regions": bool(args.image_regions),
+        "goal_heading_head": config.goal_heading_loss_coef > 0.0,
         "context": args.context,
         "dropout": args.dropout,
         "segmenter": args.segmenter,
@@ -167,7 +168,8 @@ def policy_config_of(settings: dict):
     given with it must agree), else the --config preset; with --bump-input / --visit-input / --turn-input /
     --goal-depth-input / --free-space-input / --pose-input / --image-regions, that network taking the bump / the
     visit code / the turn code / the goal depth / the free space / the start-frame pose / the quadrant features; with
-    --context, attending to that many steps; with --dropout, that dropout in training updates."""
+    --goal-heading-loss-coef above 0, with the goal-heading head; with --context, attending to that many steps; with
+    --dropout, that dropout in training updates."""
     from dataclasses import replace
 
     from ovnav.policy.checkpoint import load_checkpoint
@@ -176,7 +178,8 @@ def policy_config_of(settings: dict):
     if settings.get("policy_config"):
         return config_from_dict(settings["policy_config"], source="the run's config.json")
     added = {name: True for name in ("bump_input", "visit_input", "turn_input", "goal_depth_input",
-                                     "free_space_input", "pose_input", "image_regions") if settings.get(name)}
+                                     "free_space_input", "pose_input", "image_regions", "goal_heading_head")
+             if settings.get(name)}
     if settings.get("context"):
         added["context"] = int(settings["context"])
     if settings.get("dropout") is not None:
@@ -192,11 +195,13 @@ def policy_config_of(settings: dict):
 
 def init_network(settings: dict):
     """The --init checkpoint's network, given the bump, visit, turn, goal-depth, free-space, pose and region inputs
-    when the run asks for them (``with_bump_input``, ``with_visit_input``, ``with_turn_input``,
-    ``with_goal_depth_input``, ``with_free_space_input``, ``with_pose_input``, ``with_image_regions``)."""
+    and the goal-heading head when the run asks for them (``with_bump_input``, ``with_visit_input``,
+    ``with_turn_input``, ``with_goal_depth_input``, ``with_free_space_input``, ``with_pose_input``,
+    ``with_image_regions``, ``with_goal_heading_head``)."""
     from ovnav.policy.checkpoint import load_checkpoint
-    from ovnav.policy.model import (with_bump_input, with_free_space_input, with_goal_depth_input, with_image_regions,
-                                    with_pose_input, with_turn_input, with_visit_input)
+    from ovnav.policy.model import (with_bump_input, with_free_space_input, with_goal_depth_input,
+                                    with_goal_heading_head, with_image_regions, with_pose_input, with_turn_input,
+                                    with_visit_input)
 
     model = load_checkpoint(settings["init"]).model
     if settings.get("bump_input") and not model.cfg.bump_input:
@@ -213,7 +218,17 @@ def init_network(settings: dict):
         model = with_pose_input(model)
     if settings.get("image_regions") and not model.cfg.image_regions:
         model = with_image_regions(model)
+    if settings.get("goal_heading_head") and not model.cfg.goal_heading_head:
+        model = with_goal_heading_head(model)
     return model
+
+
+def check_goal_heading(config: TrainConfig, policy_config, run_dir: Path) -> None:
+    """A UserError when the goal-heading loss is on but the network has no head for it (a resumed run that started
+    without the loss)."""
+    if config.goal_heading_loss_coef > 0.0 and not policy_config.goal_heading_head:
+        raise UserError(f"--goal-heading-loss-coef: the network of {run_dir} has no goal-heading head (the run started "
+                        "with the loss off); resume it without the option, or start a new run with --init")
 
 
 def _episodes_file(settings: dict, run_dir: Path, seed: int, is_main: bool) -> Path:
@@ -252,6 +267,7 @@ def run(args: argparse.Namespace) -> int:
         agent_seed = config.seed
         torch.manual_seed(agent_seed)
         agent = OVSegDTAgent(policy_config_of(settings), encoder_weights=args.encoder_weights, device=ctx.device)
+        check_goal_heading(config, agent.policy_config, args.out)
         if settings.get("init") and not args.resume:
             agent.network.load_state_dict(init_network(settings).state_dict())
         if settings.get("segmenter") not in (None, "gt"):

@@ -1,7 +1,8 @@
 """One training update over a filled rollout: PPO, DAgger and their mixes (see ``mixing``).
 
-Per minibatch: total = value_loss_coef * L_value + action_loss - entropy_coef * H + seg_loss_coef * L_seg,
-action_loss = mean(w_ppo * L_PPO + w_dagger * L_DAgger). Advantages are not normalised by default.
+Per minibatch: total = value_loss_coef * L_value + action_loss - entropy_coef * H + seg_loss_coef * L_seg
+(+ goal_heading_loss_coef * L_goal_heading for a policy with that head), action_loss = mean(w_ppo * L_PPO +
+w_dagger * L_DAgger). Advantages are not normalised by default.
 L_DAgger of a step the teacher labels STOP is multiplied by ``dagger_stop_weight`` (``label_weight``);
 the logged ``loss/dagger`` and ``replay/dagger_loss`` stay the unweighted mean -log pi(a_teacher).
 """
@@ -39,6 +40,19 @@ class UpdateContext:
     """0-based update index"""
     lr: float
     clip_param: float
+
+
+AUX_LOSS_COEFS = {"seg": "seg_loss_coef", "goal_heading": "goal_heading_loss_coef"}
+"""The policy's auxiliary losses (``TrainablePolicy.forward_chunks``) by name -> the ``TrainConfig`` field weighting
+each."""
+
+
+def auxiliary_loss(config: TrainConfig, aux: dict[str, torch.Tensor]) -> torch.Tensor:
+    """The weighted sum of the auxiliary losses ``aux`` (a zero tensor when there are none)."""
+    unknown = set(aux) - set(AUX_LOSS_COEFS)
+    if unknown:
+        raise ValueError(f"no TrainConfig coefficient for the auxiliary losses {sorted(unknown)}")
+    return sum((getattr(config, AUX_LOSS_COEFS[name]) * loss for name, loss in aux.items()), torch.zeros(()))
 
 
 def _identity(x: torch.Tensor) -> torch.Tensor:
@@ -83,7 +97,7 @@ def update_policy(
             config.shuffle_position_ids, generator,
         )
         for mb in batches:
-            logits, values, seg_loss = forward(mb.inputs, mb.position_ids, mb.valid)
+            logits, values, aux = forward(mb.inputs, mb.position_ids, mb.valid)
             v = mb.valid
             logits, values = logits[v], values[v]
             adv = mb.advantages[v]
@@ -107,7 +121,7 @@ def update_policy(
                 entropy_term = sample_entropy.mean()
             total = (
                 config.value_loss_coef * value_l + action_loss - config.entropy_coef * entropy_term
-                + config.seg_loss_coef * seg_loss
+                + auxiliary_loss(config, aux)
             )
             optimizer.zero_grad(set_to_none=True)
             total.backward()
@@ -119,7 +133,7 @@ def update_policy(
                 "loss/ppo_actor": float(ppo_i.detach().mean()),
                 "loss/dagger": float(dagger_i.detach().sum() / labelled.sum().clamp(min=1)),
                 "loss/action": float(action_loss.detach()),
-                "loss/seg": float(seg_loss.detach()),
+                **{f"loss/{name}": float(loss.detach()) for name, loss in aux.items()},
                 "entropy": float(sample_entropy.detach().mean()),
                 "lambda": mix.lam,
                 "ppo/ratio": float(ratio.detach().mean()),
@@ -145,13 +159,14 @@ def replay_update(
     generator: torch.Generator,
 ) -> dict[str, float]:
     """``dagger_replay_minibatches`` imitation steps on chunks drawn from the aggregated replay, each
-    about one on-policy minibatch in size: loss = L_DAgger + seg_loss_coef * L_seg (the learning
-    rate is the one ``update_policy`` just set)."""
+    about one on-policy minibatch in size: loss = L_DAgger + the weighted auxiliary losses (``auxiliary_loss``; the
+    learning rate is the one ``update_policy`` just set)."""
     target = max(1, config.steps_per_update // config.num_minibatches)
-    dagger_sum = seg_sum = 0.0
+    dagger_sum = 0.0
+    aux_sums: dict[str, float] = {}
     for _ in range(config.dagger_replay_minibatches):
         batch = replay.sample(target, config.max_positions, config.shuffle_position_ids, generator)
-        logits, values, seg_loss = forward(batch.inputs, batch.position_ids, batch.valid)
+        logits, values, aux = forward(batch.inputs, batch.position_ids, batch.valid)
         v = batch.valid
         teacher = batch.teacher_actions[v]
         labelled = teacher >= 0
@@ -159,15 +174,17 @@ def replay_update(
         n_labelled = labelled.sum().clamp(min=1)
         dagger = dagger_i.sum() / n_labelled
         weighted = (dagger_i * label_weight(config, teacher)).sum() / n_labelled
-        total = weighted + config.seg_loss_coef * seg_loss + 0.0 * values[v].sum()  # DDP expects every gradient
+        total = weighted + auxiliary_loss(config, aux) + 0.0 * values[v].sum()  # DDP expects every gradient
         optimizer.zero_grad(set_to_none=True)
         total.backward()
         torch.nn.utils.clip_grad_norm_(parameters, config.max_grad_norm)
         optimizer.step()
         dagger_sum += float(dagger.detach())
-        seg_sum += float(seg_loss.detach())
+        for name, loss in aux.items():
+            aux_sums[name] = aux_sums.get(name, 0.0) + float(loss.detach())
     count = max(1, config.dagger_replay_minibatches)
-    return {"replay/dagger_loss": dagger_sum / count, "replay/seg_loss": seg_sum / count,
+    return {"replay/dagger_loss": dagger_sum / count,
+            **{f"replay/{name}_loss": value / count for name, value in aux_sums.items()},
             "replay/steps": float(replay.num_steps)}
 
 

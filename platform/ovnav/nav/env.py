@@ -22,7 +22,8 @@ step), ``path_m``, ``closest_distance_m`` (the least ``distance_to_goal_m`` so f
 ``goal_first_seen_step`` (the first step whose ground-truth goal mask covered ``SIGHTED_FRACTION`` of
 the frame, 0 for the start; None while the goal has not been in view), ``reward_terms`` and, when a
 teacher is configured, ``teacher_action`` (what it would do in the state just observed, for DAgger
-labels).
+labels) and ``goal_heading`` (``ovnav.nav.goal_heading``: which way the goal's shortest path leaves, the target of
+the goal-heading auxiliary loss).
 
 One step: the action runs closed-loop in the physics (``World.execute``), then one render with the
 RGB and segmentation passes (the depth comes with the latter's read-back), then the O(1) distance lookup
@@ -46,6 +47,7 @@ from ovnav.nav.episode_pose import EpisodePose
 from ovnav.nav.episodes import Episode, load_with_info
 from ovnav.nav.generate import compile_scene, planning_graph, scene_grid, scene_sha256
 from ovnav.nav.geodesic import DistanceField, cells_of_points
+from ovnav.nav.goal_heading import goal_heading_code
 from ovnav.nav.reward import RewardConfig, RewardTracker, mask_area_units
 from ovnav.nav.teachers import SIGHTED_FRACTION, PrivilegedState, Teacher, build_teacher
 from ovnav.nav.turns import CODES as TURN_CODES, TurnCount
@@ -397,7 +399,9 @@ class ObjectNavEnv(gym.Env):
             info["reward_terms"] = {k: getattr(terms, k) for k in
                                     ("slack", "collision", "success", "semantic_distance", "semantic_area")}
         if self.teacher is not None and not self._done:
-            info["teacher_action"] = int(self.teacher.act(self.privileged_state()))
+            state = self.privileged_state()
+            info["teacher_action"] = int(self.teacher.act(state))
+            info["goal_heading"] = goal_heading_code(state)
         return info
 
     def stop_would_succeed(self) -> bool:

@@ -101,9 +101,10 @@ def stack_observations(observations: list[dict[str, Any]]) -> dict[str, np.ndarr
     return out
 
 
-def teacher_actions(infos: list[dict[str, Any]]) -> np.ndarray:
-    """(N,) int64 teacher labels for the observations just returned (-1 where an env has no teacher)."""
-    return np.array([int(i.get("teacher_action", -1)) for i in infos], np.int64)
+def teacher_actions(infos: list[dict[str, Any]], key: str = "teacher_action") -> np.ndarray:
+    """(N,) int64 teacher labels for the observations just returned (-1 where an env has no teacher); with
+    ``key="goal_heading"`` the goal-heading codes that come with them."""
+    return np.array([int(i.get(key, -1)) for i in infos], np.int64)
 
 
 class VectorObjectNavEnv:

@@ -59,6 +59,10 @@ class PolicyConfig:
     """The image input also has the encoder's activations averaged over each quadrant of the frame
     (``ovnav.policy.image_encoder``, ``REGIONS`` more vectors), added through their own Linear
     (``OVSegDT.image_region_embedding``); not in the paper. EfficientNet-Lite0 only."""
+    goal_heading_head: bool = False
+    """A training-only head (``OVSegDT.goal_heading_head``, a Linear on the transformer's output) that predicts which
+    way the goal's shortest path leaves (``ovnav.nav.goal_heading``: 12 headings and "at the goal"), for the
+    auxiliary loss of ``platform train --goal-heading-loss-coef``; acting never uses it. Not in the paper."""
     stop_logit_offset: float = 0.0
     """Added to the actor's STOP logit (action 0): a STOP threshold set after training from one greedy evaluation
     (``platform eval --stop-margins``, ``platform policy stop-offset``); 0 in the paper. Training from such a

@@ -14,7 +14,8 @@ Per step t the token is the concatenation (method.md, "fusion: concatenation")
 
 then a 4-layer LLaMA transformer attends causally over the last ``context`` (100) steps, and on its
 512-d output: actor Linear -> action logits (categorical), critic Linear -> value, and the auxiliary
-segmentation head -> 64x64 logits of the step's goal mask. With ``cfg.dropout`` the image features
+segmentation head -> 64x64 logits of the step's goal mask (and, with ``goal_heading_head``, a Linear -> the goal
+heading's 13 logits, ``ovnav.nav.goal_heading``, for training only). With ``cfg.dropout`` the image features
 and each block's attention and MLP outputs are dropped out in training mode (not in the paper).
 
 The image encoder is not a submodule: it is frozen, so its features are computed once per frame
@@ -29,6 +30,7 @@ import torch
 from torch import nn
 
 from ovnav.errors import UserError
+from ovnav.nav.goal_heading import CODES as GOAL_HEADING_CODES
 from ovnav.nav.turns import CODES as TURN_CODES
 from ovnav.nav.visits import CODES as VISIT_CODES
 from ovnav.policy import free_space, goal_depth, pose_input
@@ -90,6 +92,7 @@ class OVSegDT(nn.Module):
         self.actor = nn.Linear(cfg.d_model, cfg.n_actions)
         self.critic = nn.Linear(cfg.d_model, 1)
         self.seg_head = SegmentationHead(cfg.d_model, cfg.seg_channels)
+        self.goal_heading_head = nn.Linear(cfg.d_model, GOAL_HEADING_CODES) if cfg.goal_heading_head else None
         offset = torch.zeros(cfg.n_actions)
         offset[0] = cfg.stop_logit_offset
         self.register_buffer("action_logit_offset", offset, persistent=False)  # (A,), not in the weight file
@@ -366,13 +369,26 @@ def with_pose_input(model: OVSegDT) -> OVSegDT:
     return _with_zero_initialised_input(model, "pose_input", "pose_embedding", "the pose input", "--pose-input")
 
 
+def with_goal_heading_head(model: OVSegDT) -> OVSegDT:
+    """A copy of ``model`` with a ``goal_heading_head`` (``PolicyConfig.goal_heading_head``) at zero (every code
+    equally likely until training moves it); it acts exactly as ``model`` (acting never uses the head). A UserError
+    when the model already has one."""
+    if model.cfg.goal_heading_head:
+        raise UserError("this policy already has the goal-heading head")
+    out = OVSegDT(replace(model.cfg, goal_heading_head=True))
+    head = {f"goal_heading_head.{name}": torch.zeros_like(p) for name, p in out.goal_heading_head.named_parameters()}
+    out.load_state_dict({**model.state_dict(), **head})
+    return out.to(model.fusion.weight.device)
+
+
 def build_policy(cfg: PolicyConfig | str) -> OVSegDT:
     """A randomly initialised network from a config or a preset name (``ovsegdt-siglip``, ``cpu-small`` ...)."""
     return OVSegDT(preset(cfg) if isinstance(cfg, str) else cfg)
 
 
 COMPONENTS = ("goal_mask_encoder", "prev_action_embedding", "fusion", "goal_depth_embedding", "image_region_embedding",
-              "free_space_embedding", "pose_embedding", "transformer", "actor", "critic", "seg_head")
+              "free_space_embedding", "pose_embedding", "transformer", "actor", "critic", "seg_head",
+              "goal_heading_head")
 
 
 def parameter_counts(cfg: PolicyConfig | str) -> dict:
