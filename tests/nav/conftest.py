@@ -1,4 +1,5 @@
-"""Shared fixtures of the navigation tests: a small two-room scene, its episodes, goal embeddings."""
+"""Shared fixtures of the navigation tests: a small two-room scene, its episodes, goal embeddings, the privileged
+state at the start of its first episode."""
 
 import pytest
 
@@ -48,3 +49,19 @@ def embeddings(two_rooms_episodes):
     from ovnav.nav.env import embed_goal_texts
 
     return embed_goal_texts([e.goal_text for e in two_rooms_episodes[1]], "minilm")
+
+
+@pytest.fixture
+def start_state(two_rooms_episodes, embeddings):
+    """The privileged state at the start of the first two-room episode (goal: the vase at (2.4, -1.5) in the east
+    room; its env open meanwhile)."""
+    from ovnav.nav.env import EnvConfig, ObjectNavEnv
+
+    path, episodes = two_rooms_episodes
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
+                       goal_embeddings=embeddings)
+    try:
+        env.reset(seed=0)
+        yield env.privileged_state()
+    finally:
+        env.close()

@@ -13,17 +13,10 @@ from ovnav.nav.goal_heading import AT_GOAL, CODES, HEADINGS, goal_heading_code
 
 
 @pytest.fixture
-def vase_state(two_rooms_episodes, embeddings):
-    """The privileged state of a two-room episode whose goal is the vase at (2.4, -1.5) in the east room."""
-    path, episodes = two_rooms_episodes
-    vase = next(e for e in episodes if e.goal_text == "vase")
-    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=[vase],
-                       goal_embeddings=embeddings)
-    try:
-        env.reset(seed=0)
-        yield env.privileged_state()
-    finally:
-        env.close()
+def vase_state(start_state):
+    """The privileged state of the two-room episode whose goal is the vase at (2.4, -1.5) in the east room."""
+    assert start_state.episode.goal_text == "vase"
+    return start_state
 
 
 def code_at(state, x_m: float, y_m: float, yaw_rad: float) -> int:

@@ -60,19 +60,6 @@ def test_expert_explores_into_the_other_room(two_rooms_episodes, embeddings, tea
         env.close()
 
 
-@pytest.fixture
-def start_state(two_rooms_episodes, embeddings):
-    """The privileged state at the start of the first two-room episode (its env open meanwhile)."""
-    path, episodes = two_rooms_episodes
-    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
-                       goal_embeddings=embeddings)
-    try:
-        env.reset(seed=0)
-        yield env.privileged_state()
-    finally:
-        env.close()
-
-
 def test_greedy_step_turns_the_short_way(start_state):
     state = start_state
     x, y, _ = state.pose
