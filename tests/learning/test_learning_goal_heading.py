@@ -48,7 +48,8 @@ def test_rollout_and_replay_keep_the_codes_and_an_update_lowers_the_loss(tmp_pat
                     "train")
     torch.manual_seed(0)
     agent = OVSegDTAgent(replace(preset("cpu-small"), goal_heading_head=True))
-    env_config = env_config_for(episodes, "ovon", (64, 112), "expert", agent.policy_config.text_encoder)
+    env_config = env_config_for(episodes, "ovon", (64, 112), "expert", agent.policy_config.text_encoder,
+                                goal_heading=True)
     envs = InProcessEnvs(env_config, num_envs=1, seed=0)
     config = TrainConfig(algo="dagger", num_envs=1, rollout_steps=8, total_steps=8, ppo_epochs=6, num_minibatches=1,
                          lr=1e-3, lr_schedule="constant", entropy_coef=0.0, goal_heading_loss_coef=1.0,

@@ -1,6 +1,6 @@
 """The goal-heading code (``ovnav.nav.goal_heading``): relative to the robot's heading, towards the doorway of the
 two-room scene from the far side of its dividing wall and on through it, "at the goal" on a viewpoint, the straight
-bearing when boxed in, and the env's info carrying it beside the teacher's label."""
+bearing when boxed in, and the env's info carrying it beside the teacher's label when its config asks."""
 
 import dataclasses
 import math
@@ -58,10 +58,10 @@ def test_boxed_in_the_code_is_the_straight_bearing_of_the_nearest_viewpoint(vase
     assert code != code_at(vase_state, x, y, yaw)  # the path leaves 30 deg right of east, the bearing 60 deg
 
 
-def test_env_info_carries_the_code_with_a_teacher(two_rooms_episodes, embeddings):
+def test_env_info_carries_the_code_when_asked(two_rooms_episodes, embeddings):
     path, episodes = two_rooms_episodes
-    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80), teacher="expert-scan-inner"),
-                       episodes=episodes[:1], goal_embeddings=embeddings)
+    env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80), teacher="expert-scan-inner",
+                                 goal_heading=True), episodes=episodes[:1], goal_embeddings=embeddings)
     try:
         _, info = env.reset(seed=0)
         codes = [info["goal_heading"]]
@@ -72,9 +72,10 @@ def test_env_info_carries_the_code_with_a_teacher(two_rooms_episodes, embeddings
         assert all(0 <= c < CODES for c in codes)
     finally:
         env.close()
-    plain = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80)), episodes=episodes[:1],
-                         goal_embeddings=embeddings)
-    try:
-        assert "goal_heading" not in plain.reset(seed=0)[1]
+    plain = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(45, 80), teacher="expert-scan-inner"),
+                         episodes=episodes[:1], goal_embeddings=embeddings)
+    try:  # not asked for: the step does not compute it
+        _, info = plain.reset(seed=0)
+        assert "teacher_action" in info and "goal_heading" not in info
     finally:
         plain.close()

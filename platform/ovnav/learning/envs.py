@@ -5,8 +5,8 @@
 or render contexts: the right choice when the CPU is contended).
 
 Both give the trainer batched observations with the teacher's label of each state in
-``teacher_action`` and the goal's heading code in ``goal_heading`` (``ovnav.nav.goal_heading``; -1 without a
-teacher); a finished env is reset at once and reports its episode's success, SPL and
+``teacher_action`` and the goal's heading code in ``goal_heading`` (``ovnav.nav.goal_heading``; -1 unless the env
+config asks for it); a finished env is reset at once and reports its episode's success, SPL and
 collisions in ``infos[i]["episode"]``. ``get_state``/``set_state`` carry the episodes in flight
 into a checkpoint, so that ``platform train --resume`` continues them exactly.
 
@@ -107,13 +107,15 @@ class InProcessEnvs:
 
 
 def env_config_for(episodes: Path, camera: str, image_size_px: tuple[int, int] | None, teacher: str | None,
-                   text_encoder: str):
-    """The nav ``EnvConfig`` of a training run (episodes drawn at random, teacher labels on)."""
+                   text_encoder: str, goal_heading: bool = False):
+    """The nav ``EnvConfig`` of a training run (episodes drawn at random, teacher labels on; with ``goal_heading``
+    the goal-heading codes too)."""
     from ovnav.nav.env import EnvConfig
 
     if not Path(episodes).exists():
         raise UserError(f"--episodes {episodes}: no such file; make one with 'platform episodes generate'")
-    config = EnvConfig(episodes=str(episodes), camera=camera, teacher=teacher, text_encoder=text_encoder)
+    config = EnvConfig(episodes=str(episodes), camera=camera, teacher=teacher, text_encoder=text_encoder,
+                       goal_heading=goal_heading)
     if image_size_px is not None:
         config = replace(config, image_size_px=image_size_px)
     return config

@@ -278,7 +278,7 @@ def run(args: argparse.Namespace) -> int:
                 "ealm_lambda_mode": config.ealm_lambda_mode, **run_commands(settings, args.resume, sys.argv)})
         size = settings.get("image_size_px")
         env_config = env_config_for(episodes, settings["camera"], tuple(size) if size else None, settings["teacher"],
-                                    agent.policy_config.text_encoder)
+                                    agent.policy_config.text_encoder, goal_heading=config.goal_heading_loss_coef > 0)
         envs = make_training_envs(env_config, config.num_envs, seed=config.seed + 7919 * ctx.rank,
                                   in_process=args.in_process, wrap=env_wrapper(settings))
         try:

@@ -22,8 +22,8 @@ step), ``path_m``, ``closest_distance_m`` (the least ``distance_to_goal_m`` so f
 ``goal_first_seen_step`` (the first step whose ground-truth goal mask covered ``SIGHTED_FRACTION`` of
 the frame, 0 for the start; None while the goal has not been in view), ``reward_terms`` and, when a
 teacher is configured, ``teacher_action`` (what it would do in the state just observed, for DAgger
-labels) and ``goal_heading`` (``ovnav.nav.goal_heading``: which way the goal's shortest path leaves, the target of
-the goal-heading auxiliary loss).
+labels), and with ``EnvConfig.goal_heading`` also ``goal_heading`` (``ovnav.nav.goal_heading``: which way the
+goal's shortest path leaves, the target of the goal-heading auxiliary loss).
 
 One step: the action runs closed-loop in the physics (``World.execute``), then one render with the
 RGB and segmentation passes (the depth comes with the latter's read-back), then the O(1) distance lookup
@@ -76,6 +76,9 @@ class EnvConfig:
     teacher: str | None = None
     """A ``TEACHERS`` name (``expert``, ``expert-tolerant``, ``expert-sighted``, ``shortest-path``,
     ``random``) or None: puts ``teacher_action`` into every info."""
+    goal_heading: bool = False
+    """With a teacher, also put ``goal_heading`` (``ovnav.nav.goal_heading``) into every info: the target of the
+    goal-heading auxiliary loss (``platform train --goal-heading-loss-coef``); off, the step does not compute it."""
     look_actions: bool = False
     """Also offer LOOK_UP / LOOK_DOWN (action space of 6 instead of 4)."""
     episode_order: str = "random"
@@ -401,7 +404,8 @@ class ObjectNavEnv(gym.Env):
         if self.teacher is not None and not self._done:
             state = self.privileged_state()
             info["teacher_action"] = int(self.teacher.act(state))
-            info["goal_heading"] = goal_heading_code(state)
+            if self.config.goal_heading:
+                info["goal_heading"] = goal_heading_code(state)
         return info
 
     def stop_would_succeed(self) -> bool:

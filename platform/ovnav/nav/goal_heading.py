@@ -11,7 +11,7 @@ the code is the straight bearing of the nearest viewpoint, rounded to a heading.
 The goal is usually out of view, so the code is not a function of what the robot has seen; predicting it from the
 transformer's state (``OVSegDT.goal_heading_head``, ``platform train --goal-heading-loss-coef``) asks the network to
 keep where the goal was seen and to guess where an unseen one is likely, in features the actor shares.
-The env puts it into ``info["goal_heading"]`` whenever it has a teacher (``ovnav.nav.env``).
+The env puts it into ``info["goal_heading"]`` when its config asks (``EnvConfig.goal_heading``, with a teacher).
 """
 
 import math
