@@ -135,8 +135,8 @@ class CheckpointPolicy:
 
 def takes_depth(name: str | None) -> bool:
     """Whether the policy ``name`` (as ``build_policy`` takes it) reads the depth image: a checkpoint with the
-    goal-depth or the free-space input (``PolicyConfig.goal_depth_input``, ``free_space_input``). Reads the
-    checkpoint's config only."""
+    goal-depth or the free-space input or the arrival STOP (``PolicyConfig.goal_depth_input``, ``free_space_input``,
+    ``arrival_stop_m``). Reads the checkpoint's config only."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -145,7 +145,7 @@ def takes_depth(name: str | None) -> bool:
     from ovnav.policy.checkpoint import read_config
 
     config = read_config(resolve_policy_path(name))
-    return config.goal_depth_input or config.free_space_input
+    return config.goal_depth_input or config.free_space_input or config.arrival_stop_m is not None
 
 
 def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0) -> NavPolicy:

@@ -41,11 +41,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--names", nargs=2, default=("A", "B"), metavar=("A", "B"), help="labels for the table")
     parser.add_argument("--offset", type=float, default=None, metavar="B",
                         help="score every record with its STOP logit B higher (records of --stop-margins)")
+    parser.add_argument("--arrival-m", type=float, default=None, metavar="M",
+                        help="with --offset: also with the arrival STOP at M metres (PolicyConfig.arrival_stop_m)")
     parser.add_argument("--json", dest="json_out", default=None, help="write the comparison here")
 
 
-def load_run(path: str | Path, offset: float | None) -> dict[tuple[str, int], EpisodeResult]:
-    """(episode_id, seed) -> the episode's result in one record, replayed at ``offset`` when it is given."""
+def load_run(path: str | Path, offset: float | None,
+             arrival_m: float | None = None) -> dict[tuple[str, int], EpisodeResult]:
+    """(episode_id, seed) -> the episode's result in one record, replayed at ``offset`` (and the arrival STOP at
+    ``arrival_m``) when it is given."""
     doc = read_eval_file(path)
     if offset is not None and doc.get("sample"):
         raise UserError(f"{path}: its actions were sampled, so --offset cannot replay it; compare greedy records")
@@ -60,7 +64,7 @@ def load_run(path: str | Path, offset: float | None) -> dict[tuple[str, int], Ep
             if result.stop_candidates is None:
                 raise UserError(f"{path}: episodes[{i}] has no STOP margins, so --offset cannot replay it; rerun "
                                 "'platform eval' greedily with --stop-margins, or leave --offset out")
-            result = at_offset(result, offset)
+            result = at_offset(result, offset, arrival_m)
         runs[(result.episode_id, result.seed)] = result
     return runs
 
@@ -71,7 +75,7 @@ def _per_episode(run: dict[tuple[str, int], EpisodeResult], keys: list, metric: 
 
 
 def compare_runs(a: dict[str, dict], b: dict[str, dict], names: tuple[str, str],
-                 stop_offset: float | None = None) -> dict[str, Any]:
+                 stop_offset: float | None = None, arrival_m: float | None = None) -> dict[str, Any]:
     """The comparison of recipe A's runs (record path -> ``load_run`` result, at ``stop_offset``) with B's."""
     runs = {**{("a", p): r for p, r in a.items()}, **{("b", p): r for p, r in b.items()}}
     keys = sorted(next(iter(runs.values())))
@@ -83,7 +87,7 @@ def compare_runs(a: dict[str, dict], b: dict[str, dict], names: tuple[str, str],
     per_episode = {(side, path): {m: _per_episode(run, keys, m) for m, _ in METRICS}
                    for (side, path), run in runs.items()}
     result: dict[str, Any] = {"names": list(names), "episodes": len(keys), "stop_offset": stop_offset,
-                              "recipes": {}, "tests": {}}
+                              "arrival_m": arrival_m, "recipes": {}, "tests": {}}
     for side, name in zip(("a", "b"), names):
         rows = [{"record": str(path), **{m: float(v[m].mean()) for m, _ in METRICS}}
                 for (s, path), v in per_episode.items() if s == side]
@@ -116,7 +120,9 @@ def table(result: dict) -> str:
     width = max(12, *(len(_label(r["record"])) for side in "ab" for r in result["recipes"][side]["runs"]),
                 *(len(n) + 9 for n in result["names"]))
     offset = result["stop_offset"]
-    lines = [f"{result['episodes']} episodes" + ("" if offset is None else f", STOP logit offset {offset:g}"),
+    arrival = result.get("arrival_m")
+    lines = [f"{result['episodes']} episodes" + ("" if offset is None else f", STOP logit offset {offset:g}")
+             + ("" if arrival is None else f", arrival STOP {arrival:g} m"),
              f"{'':<{width}}              SR             SPL      collisions"]
     for side in "ab":
         recipe = result["recipes"][side]
@@ -137,11 +143,13 @@ def table(result: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.offset is not None and not args.offset >= 0:
         raise UserError(f"--offset {args.offset}: only STOP logit offsets >= 0 replay exactly")
-    a = {p: load_run(p, args.offset) for p in args.a}
-    b = {p: load_run(p, args.offset) for p in args.b}
+    if args.arrival_m is not None and (args.offset is None or not args.arrival_m > 0):
+        raise UserError(f"--arrival-m {args.arrival_m}: give a distance > 0 together with --offset (0 for none)")
+    a = {p: load_run(p, args.offset, args.arrival_m) for p in args.a}
+    b = {p: load_run(p, args.offset, args.arrival_m) for p in args.b}
     if set(a) & set(b):
         raise UserError(f"{sorted(set(a) & set(b))[0]} is given for both recipes; each run belongs to one")
-    result = compare_runs(a, b, tuple(args.names), args.offset)
+    result = compare_runs(a, b, tuple(args.names), args.offset, args.arrival_m)
     print(table(result))
     if args.json_out:
         print(f"wrote {write_text_atomic(args.json_out, to_json(result))}")

@@ -20,7 +20,7 @@ from ovnav.nav.action_audit import summarise_audit
 from ovnav.nav.env import EnvConfig
 from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
-from ovnav.nav.stop_offset import OFFSETS, parse_offsets, sweep, sweep_table
+from ovnav.nav.stop_offset import OFFSETS, parse_arrivals, parse_offsets, sweep, sweep_table
 from ovnav.paths import DEFAULT_POLICY
 from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
@@ -61,6 +61,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "steps this needs in the JSON records ('platform stop-sweep' pools such files)")
     parser.add_argument("--stop-offsets", default=",".join(f"{o:g}" for o in OFFSETS), metavar="B,B,...",
                         help="the STOP logit offsets --stop-margins scores")
+    parser.add_argument("--arrival-stops", default="none", metavar="M,M,...",
+                        help="the arrival STOP distances in metres --stop-margins scores with every offset (none: "
+                             "off; PolicyConfig.arrival_stop_m)")
     add_segmenter_arguments(parser)
 
 
@@ -103,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
     seeds = list(range(max(1, args.seeds)))
     temperature = temperature_from_args(args)
     offsets = parse_offsets(args.stop_offsets) if args.stop_margins else None
+    arrivals = parse_arrivals(args.arrival_stops)
     config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps,
                        text_encoder=args.text_encoder, image_size_px=parse_image_size(args.image_size),
                        teacher=args.audit_teacher)
@@ -114,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     summary = summarise(result.results)
     print(table(summary))
     if offsets is not None:
-        summary["stop_sweep"] = sweep(result.results, offsets)
+        summary["stop_sweep"] = sweep(result.results, offsets, arrivals)
         print("\nwith STOP's logit raised by each offset (exact for this greedy run):\n"
               + sweep_table(summary["stop_sweep"]))
     if result.seg_metrics is not None:

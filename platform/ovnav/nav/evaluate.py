@@ -8,6 +8,7 @@ scene (each scene is loaded once) and once per seed; the seed drives the policy'
 env's generator (seed ``s``: episode ``i`` resets with ``seed = s * 1_000_003 + i``).
 """
 
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Protocol
@@ -22,6 +23,8 @@ from ovnav.nav.metrics import EpisodeResult
 from ovnav.nav.stop_offset import StopCandidates, stop_margin
 from ovnav.nav.teachers import TEACHERS, build_teacher
 from ovnav.paths import resolve_policy_path
+from ovnav.policy.goal_memory import GoalMemory
+from ovnav.sim.camera import profile as camera_profile
 
 CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
 """``load_navigation_policy(path, seed, temperature) -> policy`` with ``reset(seed)`` and ``act(obs, env) -> int``."""
@@ -86,20 +89,29 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
     """One episode; when the env has a teacher (``EnvConfig.teacher``), its label of every state the
     policy acts in is counted against the action taken (``EpisodeResult.action_audit``). ``stop_margins``:
     a checkpoint's STOP margins are kept where a raised STOP logit could first win
-    (``EpisodeResult.stop_candidates``, ``ovnav.nav.stop_offset``)."""
+    (``EpisodeResult.stop_candidates``, ``ovnav.nav.stop_offset``), and, when the observation has the depth image,
+    the distances to where the goal was seen where an arrival STOP could first fire (``arrival_candidates``, from a
+    ``GoalMemory`` with the env camera's field of view)."""
     episode_seed = seed * 1_000_003 + index
     obs, info = env.reset(seed=episode_seed, options={"episode_id": episode.episode_id})
     policy.reset(episode_seed)
     audit = new_matrix(env.action_space.n) if "teacher_action" in info else None
     candidates = StopCandidates() if stop_margins else None
+    arrivals = StopCandidates() if stop_margins and obs.get("depth_m") is not None else None
+    memory = GoalMemory(camera_profile(env.unwrapped.config.camera).hfov_deg) if arrivals is not None else None
     terminated = truncated = False
     while not (terminated or truncated):
         if candidates is None:
             action = policy.act(obs, env)
         else:
             action, probs, _ = policy.decide(obs)
-            candidates.observe(info["step"], stop_margin(probs), env.unwrapped.stop_would_succeed(), info["path_m"],
-                               info["collisions"], info["distance_to_goal_m"])
+            row = (env.unwrapped.stop_would_succeed(), info["path_m"], info["collisions"], info["distance_to_goal_m"])
+            candidates.observe(info["step"], stop_margin(probs), *row)
+            if arrivals is not None:
+                seen_m = memory.observe(obs["depth_m"], obs["goal_mask"], float(obs["odom.x_m"]),
+                                        float(obs["odom.y_m"]), float(obs["odom.yaw_rad"]))
+                if math.isfinite(seen_m):
+                    arrivals.observe(info["step"], seen_m, *row)
         if audit is not None:
             audit[info["teacher_action"], action] += 1
         obs, _, terminated, truncated, info = env.step(action)
@@ -111,6 +123,7 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
         seed=seed, stopped=bool(terminated), closest_distance_m=float(info["closest_distance_m"]),
         goal_first_seen_step=info["goal_first_seen_step"], action_audit=None if audit is None else audit.tolist(),
         stop_candidates=None if candidates is None else candidates.rows,
+        arrival_candidates=None if arrivals is None else arrivals.rows,
     )
 
 

@@ -65,10 +65,14 @@ class EpisodeResult:
     stop_candidates: list[list[float]] | None = None
     """The steps at which a raised STOP logit could first win (``ovnav.nav.stop_offset.StopCandidates``);
     None unless the evaluation recorded STOP margins."""
+    arrival_candidates: list[list[float]] | None = None
+    """The steps at which an arrival STOP could first fire (``ovnav.nav.stop_offset.StopCandidates`` over the
+    distance to where the goal was seen, ``ovnav.policy.goal_memory``); None unless the evaluation recorded STOP
+    margins with a depth image (and in older records)."""
 
     def to_dict(self) -> dict[str, Any]:
         record = asdict(self)
-        for optional in ("action_audit", "stop_candidates"):
+        for optional in ("action_audit", "stop_candidates", "arrival_candidates"):
             if record[optional] is None:
                 del record[optional]
         return record
@@ -81,9 +85,9 @@ class EpisodeResult:
         values = {k: v for k, v in record.items() if k in names}
         if values.get("final_distance_m", 0.0) is None:
             values["final_distance_m"] = math.inf
-        if values.get("stop_candidates") is not None:
-            rows = values["stop_candidates"]
-            values["stop_candidates"] = [[math.inf if x is None else x for x in row] for row in rows]
+        for key in ("stop_candidates", "arrival_candidates"):
+            if values.get(key) is not None:
+                values[key] = [[math.inf if x is None else x for x in row] for row in values[key]]
         return cls(**values)
 
 

@@ -7,6 +7,12 @@ episode keeps just those (``StopCandidates``); ``at_offset`` replays the end of 
 ``sweep`` summarises a run for several. A policy then takes the chosen offset through its config
 (``PolicyConfig.stop_logit_offset``, ``platform policy stop-offset``). Exact for greedy runs only: with
 ``--sample`` or an env whose randomness depends on the steps taken, raising the logit changes more than the end.
+
+The arrival STOP (``PolicyConfig.arrival_stop_m``: STOP within ``m`` metres of where the goal was seen,
+``ovnav.policy.goal_memory``) also only adds STOPs, so it replays the same way from the steps that set a new least
+distance to a seen goal point (``EpisodeResult.arrival_candidates``); with both, the episode ends at whichever fires
+first. A record of a policy that already had an offset or an arrival STOP replays exactly only for offsets and
+distances at least its own.
 """
 
 import math
@@ -44,14 +50,20 @@ class StopCandidates:
             self.rows.append([step, margin, bool(stop_would_succeed), path_m, collisions, distance_to_goal_m])
 
 
-def at_offset(result: EpisodeResult, offset: float) -> EpisodeResult:
+def at_offset(result: EpisodeResult, offset: float, arrival_m: float | None = None) -> EpisodeResult:
     """The record of the episode ``result`` (a greedy run with ``stop_candidates``) had STOP's logit been ``offset``
-    higher."""
+    higher, and with ``arrival_m`` the arrival STOP at that distance (``arrival_candidates``)."""
     if result.stop_candidates is None:
         raise UserError(f"episode {result.episode_id} has no stop candidates; evaluate with --stop-margins")
     if offset < 0:
         raise UserError(f"STOP logit offset {offset}: only offsets >= 0 replay exactly")
-    row = next((r for r in result.stop_candidates if r[1] <= offset), None)  # argmax ties go to STOP (index 0)
+    firsts = [next((r for r in result.stop_candidates if r[1] <= offset), None)]  # argmax ties go to STOP (index 0)
+    if arrival_m is not None:
+        if result.arrival_candidates is None:
+            raise UserError(f"episode {result.episode_id} has no arrival candidates; evaluate a checkpoint with "
+                            "--stop-margins in an env that gives the depth image")
+        firsts.append(next((r for r in result.arrival_candidates if r[1] <= arrival_m), None))
+    row = min((r for r in firsts if r is not None), key=lambda r: r[0], default=None)
     if row is None or (result.stopped and row[0] == result.steps - 1):
         return result  # the recorded episode, or the STOP it ended with anyway
     step, _, success, path_m, collisions, distance_m = row
@@ -62,26 +74,50 @@ def at_offset(result: EpisodeResult, offset: float) -> EpisodeResult:
                    goal_first_seen_step=seen if seen is not None and seen <= step else None)
 
 
-def sweep(results: list[EpisodeResult], offsets: tuple[float, ...] = OFFSETS) -> list[dict[str, Any]]:
-    """Per offset: ``{"offset", "sr", "spl", "collisions", "outcomes", "per_distance"}`` over ``results``
-    (SR/SPL/collisions as the means of ``metrics.summarise``, ``per_distance`` its pooled rates per distance bin)."""
+def sweep(results: list[EpisodeResult], offsets: tuple[float, ...] = OFFSETS,
+          arrivals: tuple[float | None, ...] = (None,)) -> list[dict[str, Any]]:
+    """Per offset and arrival STOP distance (None: off): ``{"offset", "arrival_m", "sr", "spl", "collisions",
+    "outcomes", "per_distance"}`` over ``results`` (SR/SPL/collisions as the means of ``metrics.summarise``,
+    ``per_distance`` its pooled rates per distance bin)."""
     rows = []
-    for offset in offsets:
-        summary = metrics.summarise([at_offset(r, offset) for r in results])
-        rows.append({"offset": offset, **{k: summary[k]["mean"] for k in ("sr", "spl", "collisions")},
-                     "outcomes": summary["outcomes"], "per_distance": summary["per_distance"]})
+    for arrival_m in arrivals:
+        for offset in offsets:
+            summary = metrics.summarise([at_offset(r, offset, arrival_m) for r in results])
+            rows.append({"offset": offset, "arrival_m": arrival_m,
+                         **{k: summary[k]["mean"] for k in ("sr", "spl", "collisions")},
+                         "outcomes": summary["outcomes"], "per_distance": summary["per_distance"]})
     return rows
 
 
 def sweep_table(rows: list[dict[str, Any]]) -> str:
     """The rows of ``sweep`` as a text table."""
-    lines = ["STOP offset     SR    SPL  coll.  success  stop-outside  timeout-seen  timeout-unseen"]
+    lines = ["STOP offset  arrival m     SR    SPL  coll.  success  stop-outside  timeout-seen  timeout-unseen"]
     for row in rows:
         o = row["outcomes"]
-        lines.append(f"{row['offset']:>11.2f} {row['sr']:6.3f} {row['spl']:6.3f} {row['collisions']:6.2f} "
+        arrival = "off" if row.get("arrival_m") is None else f"{row['arrival_m']:.2f}"
+        lines.append(f"{row['offset']:>11.2f} {arrival:>10} {row['sr']:6.3f} {row['spl']:6.3f} "
+                     f"{row['collisions']:6.2f} "
                      f"{o['success']:8d} {o['stopped_outside_radius']:13d} {o['timed_out_after_seeing_goal']:13d} "
                      f"{o['timed_out_goal_never_seen']:15d}")
     return "\n".join(lines)
+
+
+def parse_arrivals(text: str) -> tuple[float | None, ...]:
+    """``"none,0.9,1"`` -> (None, 0.9, 1.0): arrival STOP distances in metres, each > 0, or ``none`` (off)."""
+    values: list[float | None] = []
+    for item in text.split(","):
+        if item.strip().lower() == "none":
+            values.append(None)
+            continue
+        try:
+            value = float(item)
+        except ValueError:
+            raise UserError(f"arrival STOP distances {text!r}: give comma-separated metres or none, e.g. "
+                            "none,0.9,1") from None
+        if not (math.isfinite(value) and value > 0):
+            raise UserError(f"arrival STOP distances {text!r}: {value} is not a distance > 0")
+        values.append(value)
+    return tuple(values)
 
 
 def parse_offsets(text: str) -> tuple[float, ...]:

@@ -12,6 +12,7 @@
 """
 
 import argparse
+import math
 
 from ovnav.console import emit
 from ovnav.errors import UserError
@@ -53,8 +54,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     stop.add_argument("checkpoint", help="policy checkpoint directory")
     stop.add_argument("--offset", type=float, required=True,
                       help="added to the actor's STOP logit (replaces the checkpoint's own offset; 0 removes it)")
+    stop.add_argument("--arrival-stop-m", type=arrival_stop_arg, default=argparse.SUPPRESS, metavar="M|none",
+                      help="the arrival STOP: STOP within M metres of where the goal was seen (PolicyConfig."
+                           "arrival_stop_m; choose it with 'platform stop-sweep --arrival-stops'); none turns it "
+                           "off; default: the checkpoint's own")
     stop.add_argument("--out", required=True, help="policy directory to write")
     stop.add_argument("--json", action="store_true", help="print JSON")
+
+
+def arrival_stop_arg(text: str) -> float | None:
+    """``--arrival-stop-m``: a distance > 0 in metres, or ``none`` (off)."""
+    if text.strip().lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a distance in metres (e.g. 1.0) or none") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: the arrival STOP distance must be > 0 metres (or none)")
+    return value
 
 
 def _source(parser: argparse.ArgumentParser) -> None:
@@ -163,14 +181,18 @@ def _stop_offset(args: argparse.Namespace) -> int:
     from ovnav.policy.model import with_stop_logit_offset
 
     source = load_checkpoint(args.checkpoint)
-    model = with_stop_logit_offset(source.model, args.offset)  # validates the offset through the config
+    arrival = getattr(args, "arrival_stop_m", source.config.arrival_stop_m)  # left out: the checkpoint's own
+    model = with_stop_logit_offset(source.model, args.offset, arrival)  # validated through the config
     kept = {k: v for k, v in source.metadata.items() if k not in GENERATED_METADATA}
     history = [*kept.pop("stop_logit_offsets", []), {"offset": args.offset, "from": str(source.path),
                                                       "previous": source.config.stop_logit_offset,
+                                                      "arrival_stop_m": arrival,
+                                                      "previous_arrival_stop_m": source.config.arrival_stop_m,
                                                       "commit": source.metadata.get("commit")}]
     path = save_checkpoint(args.out, model, **kept, stop_logit_offsets=history)
-    emit({"checkpoint": path, "stop_logit_offset": args.offset}, args.json,
-         f"wrote {path}: the weights of {source.path} with STOP's logit raised by {args.offset:g}")
+    rule = "" if arrival is None else f" and the arrival STOP at {arrival:g} m"
+    emit({"checkpoint": path, "stop_logit_offset": args.offset, "arrival_stop_m": arrival}, args.json,
+         f"wrote {path}: the weights of {source.path} with STOP's logit raised by {args.offset:g}{rule}")
     return 0
 
 

@@ -67,6 +67,15 @@ class PolicyConfig:
     """Added to the actor's STOP logit (action 0): a STOP threshold set after training from one greedy evaluation
     (``platform eval --stop-margins``, ``platform policy stop-offset``); 0 in the paper. Training from such a
     checkpoint keeps it, and the actor's own bias then learns around it."""
+    arrival_stop_m: float | None = None
+    """The arrival STOP: STOP as soon as the robot is at most this many metres (horizontally) from a point where it
+    has seen the goal with a depth (``ovnav.policy.goal_memory``, from the depth image and odometry), whatever the
+    network chose; None (the paper) leaves STOP to the network. Set after training from one greedy evaluation
+    (``platform eval --stop-margins``, ``platform stop-sweep --arrival-stops``, ``platform policy stop-offset
+    --arrival-stop-m``); acting only: training, ONNX export and the profiler ignore it. Not in the paper."""
+    arrival_hfov_deg: float = 42.0
+    """Horizontal field of view of the frames the policy sees, which places the arrival STOP's goal pixels: the
+    benchmark camera's (``ovon``; on the robot the ZED X image cut to that view, ``[zedx].crop_to = "ovon"``)."""
     mask_px: int = 224
     """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
     mask_stages: tuple[int, ...] = (32, 64, 128, 256)
@@ -163,6 +172,9 @@ class PolicyConfig:
             (0.0 <= self.seg_importance <= 1.0 and self.seg_oversample >= 1.0,
              "seg_importance must lie in [0, 1] and seg_oversample be >= 1"),
             (math.isfinite(self.stop_logit_offset), "stop_logit_offset must be a finite number"),
+            (self.arrival_stop_m is None or (math.isfinite(self.arrival_stop_m) and self.arrival_stop_m > 0),
+             "arrival_stop_m must be None (off) or a distance > 0 in metres"),
+            (0.0 < self.arrival_hfov_deg < 180.0, "arrival_hfov_deg must lie in (0, 180)"),
             (0.0 <= self.dropout < 1.0, "dropout must lie in [0, 1)"),
         ]
         for ok, message in checks:

@@ -414,9 +414,10 @@ def parameter_counts(cfg: PolicyConfig | str) -> dict:
     }
 
 
-def with_stop_logit_offset(model: OVSegDT, offset: float) -> OVSegDT:
+def with_stop_logit_offset(model: OVSegDT, offset: float, arrival_stop_m: float | None = None) -> OVSegDT:
     """A copy of ``model`` with the same weights whose STOP logit is ``offset`` above the actor's
-    (``PolicyConfig.stop_logit_offset`` set to ``offset``, replacing the model's own)."""
-    out = OVSegDT(replace(model.cfg, stop_logit_offset=float(offset)))
+    (``PolicyConfig.stop_logit_offset`` set to ``offset``, replacing the model's own) and whose arrival STOP is
+    ``arrival_stop_m`` (``PolicyConfig.arrival_stop_m``; None: off)."""
+    out = OVSegDT(replace(model.cfg, stop_logit_offset=float(offset), arrival_stop_m=arrival_stop_m).validate())
     out.load_state_dict(model.state_dict())
     return out.to(model.fusion.weight.device).train(model.training)

@@ -9,7 +9,9 @@ takes the free space, ``PolicyConfig.free_space_input``), and for one that takes
 ``odom.yaw_rad`` (the navigator keeps the episode's positions, ``ovnav.nav.visits``, and its first pose, the origin
 of the start frame, ``ovnav.nav.episode_pose``). A policy that takes the turn code (``PolicyConfig.turn_input``)
 needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
-(``ovnav.nav.turns``), as the env does.
+(``ovnav.nav.turns``), as the env does. A policy with the arrival STOP (``PolicyConfig.arrival_stop_m``) needs
+``depth_m`` and the odometry pose: the navigator remembers where it has seen the goal (``ovnav.policy.goal_memory``)
+and STOPs once the robot is that close to it, whatever the network chose.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
@@ -27,6 +29,7 @@ from ovnav.nav.turns import TurnCount
 from ovnav.nav.visits import VisitMemory
 from ovnav.policy.free_space import free_space_m
 from ovnav.policy.goal_depth import goal_depth_m
+from ovnav.policy.goal_memory import GoalMemory
 from ovnav.policy.inference import PolicyRunner
 
 ODOMETRY_KEYS = ("odom.x_m", "odom.y_m", "odom.yaw_rad")
@@ -71,6 +74,7 @@ class NavigationPolicy:
         self._visit_memory = VisitMemory()
         self._turn_count = TurnCount()
         self._episode_pose = EpisodePose()
+        self._goal_memory = GoalMemory(self.config.arrival_hfov_deg)
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (clears the step cache); with ``seed``, its sampled actions are drawn from it,
@@ -79,11 +83,14 @@ class NavigationPolicy:
         self._visit_memory.reset()
         self._turn_count.reset()
         self._episode_pose.reset()
+        self._goal_memory.reset()
         if seed is not None:
             self._generator.manual_seed(seed)
 
     def decide(self, obs: dict[str, Any]) -> tuple[int, np.ndarray, float]:
-        """One step: (action index, the policy's action probabilities (A,) at temperature 1, value estimate)."""
+        """One step: (action index, the policy's action probabilities (A,) at temperature 1, value estimate); the
+        action is STOP (0) whenever the arrival STOP fires (``PolicyConfig.arrival_stop_m``), the probabilities
+        stay the network's."""
         text = np.asarray(obs["goal_embedding"], dtype=np.float32)
         if text.shape != (self.config.text_dim,):
             raise UserError(f"goal_embedding has shape {text.shape}, but this policy was trained with the "
@@ -98,7 +105,8 @@ class NavigationPolicy:
         prev = torch.tensor([self.config.step_token(prev_action, bumped, self._visits(obs),
                                                     self._turn_count.observe(prev_action, bumped))])
         depth = free = None
-        if (self.config.goal_depth_input or self.config.free_space_input) and obs.get("depth_m") is None:
+        arrival = self.config.arrival_stop_m is not None
+        if (self.config.goal_depth_input or self.config.free_space_input or arrival) and obs.get("depth_m") is None:
             raise UserError("this policy takes the depth image, but the observation has no 'depth_m'; give the "
                             "depth image in metres at the goal mask's size (on the robot: depth = true under [zedx])")
         if self.config.goal_depth_input:
@@ -111,6 +119,10 @@ class NavigationPolicy:
         logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth,
                                          free_space_m=free, pose=pose)
         action = choose_action(logits[0], self.temperature, self._generator)
+        if arrival:
+            seen_m = self._goal_memory.observe(obs["depth_m"], obs["goal_mask"], *self._odometry(obs, "arrival STOP"))
+            if seen_m <= self.config.arrival_stop_m:
+                action = 0
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
 
     def _visits(self, obs: dict[str, Any]) -> int:
