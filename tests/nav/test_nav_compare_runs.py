@@ -1,5 +1,5 @@
 """'platform compare-runs': two recipes' runs on the same episodes, mean +- std and the tests across runs and
-episodes, with records replayed at a STOP logit offset."""
+episodes, with records replayed at a STOP logit offset and an arrival STOP."""
 
 import json
 import math
@@ -81,3 +81,30 @@ def test_records_that_cannot_be_compared_are_named(tmp_path, capsys):
                           (["--a", a, "--b", c, "--offset", "-1"], "offsets >= 0")):
         assert main(["compare-runs", *argv]) == 2
         assert message in capsys.readouterr().err
+
+
+def test_the_arrival_stop_scores_every_run_as_if_the_rule_were_set(tmp_path, capsys):
+    never_stops = [[0, 3.0, False, 0.0, 0, 4.0]]
+    a_runs, b_runs = [], []
+    for i in range(2):
+        episodes = [{**_episode(0, False, 5, never_stops), "arrival_candidates": [[40, 0.8, True, 2.5, 3, 0.1]]}]
+        (tmp_path / f"a{i}.json").write_text(json.dumps({"policy": "a", "sample": False, "episodes": episodes}))
+        a_runs.append(str(tmp_path / f"a{i}.json"))
+        b_runs.append(_run(tmp_path / f"b{i}.json", [0], [5], never_stops))
+    out = tmp_path / "cmp.json"
+    assert main(["compare-runs", "--a", *a_runs, "--b", *b_runs, "--offset", "0", "--arrival-m", "1",
+                 "--json", str(out)]) == 2  # B's records have no arrival candidates
+    assert "no arrival candidates" in capsys.readouterr().err
+    assert main(["compare-runs", "--a", *a_runs, "--b", *a_runs[:1], "--arrival-m", "1"]) == 2
+    assert "together with --offset" in capsys.readouterr().err
+    for i, path in enumerate(b_runs):
+        doc = json.loads((tmp_path / f"b{i}.json").read_text())
+        doc["episodes"][0]["arrival_candidates"] = [[70, 1.5, False, 4.0, 4, 2.0]]
+        (tmp_path / f"b{i}.json").write_text(json.dumps(doc))
+    assert main(["compare-runs", "--a", *a_runs, "--b", *b_runs, "--offset", "0", "--arrival-m", "1",
+                 "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["arrival_m"] == 1.0
+    assert doc["recipes"]["a"]["sr"]["mean"] == 1.0 and doc["recipes"]["a"]["collisions"]["mean"] == 3.0
+    assert doc["recipes"]["b"]["sr"]["mean"] == 0.0  # 1.5 m from what it saw: the rule does not fire
+    assert "arrival STOP 1 m" in capsys.readouterr().out
