@@ -11,6 +11,7 @@ from ovnav.cli import main
 from ovnav.errors import UserError
 from ovnav.nav.metrics import EpisodeResult
 from ovnav.nav.stop_offset import at_offset, parse_arrivals
+from stop_replay import check_eval_matches
 
 
 def _result(stop_rows, arrival_rows, **fields) -> EpisodeResult:
@@ -98,13 +99,7 @@ def test_a_checkpoint_with_the_arrival_stop_ends_its_episodes_where_the_sweep_sa
     assert main(["policy", "stop-offset", str(base), "--offset", "0", "--arrival-stop-m", str(arrival_m),
                  "--out", str(ruled)]) == 0
     assert json.loads((ruled / "config.json").read_text())["arrival_stop_m"] == pytest.approx(arrival_m)
-    out = tmp_path / "ruled.json"
-    assert main(["eval", "--policy", str(ruled), "--episodes", str(path), "--n", "6", "--max-steps", "60",
-                 "--json", str(out), "--pictures", "0", "--quiet"]) == 0
-    got = [EpisodeResult.from_dict(e) for e in json.loads(out.read_text())["episodes"]]
-    for g, e in zip(got, expected):
-        assert (g.steps, g.success, g.stopped, g.collisions) == (e.steps, e.success, e.stopped, e.collisions)
-        assert g.path_m == pytest.approx(e.path_m)
+    check_eval_matches(ruled, path, 6, 60, expected, tmp_path / "ruled.json")
     capsys.readouterr()
     assert main(["policy", "stop-offset", str(ruled), "--offset", "1", "--out", str(tmp_path / "kept")]) == 0
     assert json.loads((tmp_path / "kept" / "config.json").read_text())["arrival_stop_m"] == pytest.approx(arrival_m)

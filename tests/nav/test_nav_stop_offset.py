@@ -12,6 +12,7 @@ from ovnav.console import to_json
 from ovnav.errors import UserError
 from ovnav.nav.metrics import EpisodeResult, distance_bin
 from ovnav.nav.stop_offset import StopCandidates, at_offset, parse_offsets, stop_margin, sweep
+from stop_replay import check_eval_matches
 
 
 def _result(candidates, **fields) -> EpisodeResult:
@@ -104,12 +105,7 @@ def test_a_checkpoint_with_the_offset_set_ends_its_episodes_where_the_sweep_said
     assert json.loads((raised / "config.json").read_text())["stop_logit_offset"] == pytest.approx(-0.05 + offset)
     assert json.loads((raised / "metadata.json").read_text())["stop_logit_offsets"][0]["previous"] == -0.05
     out = tmp_path / "raised.json"
-    assert main(["eval", "--policy", str(raised), "--episodes", str(path), "--n", "2", "--max-steps", "40",
-                 "--json", str(out), "--pictures", "0", "--quiet"]) == 0
-    got = [EpisodeResult.from_dict(e) for e in json.loads(out.read_text())["episodes"]]
-    for g, e in zip(got, expected):
-        assert (g.steps, g.success, g.stopped, g.collisions) == (e.steps, e.success, e.stopped, e.collisions)
-        assert g.path_m == pytest.approx(e.path_m) and g.spl == pytest.approx(e.spl)
+    check_eval_matches(raised, path, 2, 40, expected, out)
     capsys.readouterr()
     pooled = tmp_path / "sweep.json"
     assert main(["stop-sweep", str(recorded), str(recorded), "--offsets", f"0,{offset}", "--json", str(pooled)]) == 0
