@@ -115,7 +115,8 @@ def parse_arrivals(text: str) -> tuple[float | None, ...]:
             raise UserError(f"arrival STOP distances {text!r}: give comma-separated metres or none, e.g. "
                             "none,0.9,1") from None
         if not (math.isfinite(value) and value > 0):
-            raise UserError(f"arrival STOP distances {text!r}: {value} is not a distance > 0")
+            raise UserError(f"arrival STOP distances {text!r}: {value} is not a distance > 0; each must be > 0 metres "
+                            "or none")
         values.append(value)
     return tuple(values)
 

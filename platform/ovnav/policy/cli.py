@@ -12,7 +12,6 @@
 """
 
 import argparse
-import math
 
 from ovnav.console import emit
 from ovnav.errors import UserError
@@ -64,15 +63,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def arrival_stop_arg(text: str) -> float | None:
     """``--arrival-stop-m``: a distance > 0 in metres, or ``none`` (off)."""
-    if text.strip().lower() == "none":
-        return None
+    from ovnav.nav.stop_offset import parse_arrivals
+
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give a distance in metres (e.g. 1.0) or none") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"{text!r}: the arrival STOP distance must be > 0 metres (or none)")
-    return value
+        values = parse_arrivals(text)
+    except UserError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    if len(values) != 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: give one distance in metres (e.g. 1.0) or none")
+    return values[0]
 
 
 def _source(parser: argparse.ArgumentParser) -> None:

@@ -418,6 +418,6 @@ def with_stop_logit_offset(model: OVSegDT, offset: float, arrival_stop_m: float 
     """A copy of ``model`` with the same weights whose STOP logit is ``offset`` above the actor's
     (``PolicyConfig.stop_logit_offset`` set to ``offset``, replacing the model's own) and whose arrival STOP is
     ``arrival_stop_m`` (``PolicyConfig.arrival_stop_m``; None: off)."""
-    out = OVSegDT(replace(model.cfg, stop_logit_offset=float(offset), arrival_stop_m=arrival_stop_m).validate())
+    out = OVSegDT(replace(model.cfg, stop_logit_offset=float(offset), arrival_stop_m=arrival_stop_m))
     out.load_state_dict(model.state_dict())
     return out.to(model.fusion.weight.device).train(model.training)
