@@ -25,6 +25,7 @@ from ovnav.hal.safety import Terminated, stop_on_signals
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
 from ovnav.recording import topics as T
 from ovnav.sim.camera import PROFILES, parse_image_size, profile
+from ovnav.sim.odometry import parse_noise
 
 DEFAULT_SCENE = "studio"
 DEFAULT_SEGMENTER = {"sim": "gt", "real": "embedded", "replay": "recorded"}
@@ -53,6 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="frames resized to W x H pixels before the segmenter and the policy (sim renders at "
                              "that size): the frame size the policy was trained and evaluated at, 90x160 for the "
                              "shipped one (default: as the camera delivers them)")
+    parser.add_argument("--odometry-noise", default="none", metavar="SLIP,NOISE",
+                        help="sim: drifting wheel odometry, per-wheel scale error std and per-increment noise std, "
+                             "e.g. 0.02,0.05 (seeded by --seed; default none)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--topdown", type=Path, default=Path("run_topdown.png"), help="trajectory picture (PNG)")
     parser.add_argument("--quiet", action="store_true", help="no live status line")
@@ -67,12 +71,17 @@ def make_robot(args: argparse.Namespace, depth: bool = False) -> Robot:
     """The --backend robot; with ``depth`` (a policy that reads the depth image) one that gives ``depth_m``,
     else a UserError that says how to get it."""
     cls = backend_class(args.backend)
+    odometry_noise = parse_noise(args.odometry_noise)
+    if odometry_noise is not None and args.backend != "sim":
+        raise UserError(f"--odometry-noise {args.odometry_noise}: only the sim backend simulates odometry; "
+                        f"the {args.backend} robot's is what it is")
     if args.backend == "sim":
         camera = profile(args.camera)
         frame_px = parse_image_size(args.image_size)
         if frame_px is not None:
             camera = camera.with_resolution(*frame_px)
-        return cls(args.scene, camera=camera, seed=args.seed, max_speed_mps=args.max_speed, depth=depth)
+        return cls(args.scene, camera=camera, seed=args.seed, max_speed_mps=args.max_speed, depth=depth,
+                   odometry_noise=odometry_noise)
     if args.backend == "real":
         from ovnav.hal.config import load_config
 

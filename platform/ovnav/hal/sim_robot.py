@@ -3,7 +3,8 @@
 Twists go through the same ``SafetyGuard`` as on hardware (on sim time) and then to
 ``World.set_twist``, which applies the Create 3's limits and its 0.5 s command timeout; robot time
 passes only in ``advance``. Observations carry, besides the real robot's keys, the ground truth a
-simulator has: ``category_id`` (per-pixel ids for the ``gt`` segmenter) and ``gt.pose``.
+simulator has: ``category_id`` (per-pixel ids for the ``gt`` segmenter) and ``gt.pose``. The odometry is the
+world's wheel odometry (``ovnav.sim.odometry``), drifting as on the robot with ``odometry_noise``.
 """
 
 import math
@@ -18,6 +19,7 @@ from ovnav.hal.contract import LIDAR_FEATURES, ODOMETRY_FEATURES, Feature, Robot
 from ovnav.hal.safety import SafetyGuard
 from ovnav.sim import robot as create3
 from ovnav.sim.camera import CameraProfile, profile
+from ovnav.sim.odometry import OdometryNoise
 
 HAZARD_BUMP, HAZARD_CLIFF = 1, 2
 
@@ -36,8 +38,10 @@ class SimRobot(Robot):
 
     def __init__(self, scene: str | Path, camera: CameraProfile | str = "ovon", seed: int = 0,
                  start_xy_yaw: tuple[float, float, float] | None = None, max_speed_mps: float | None = None,
-                 safety: SafetyConfig = SafetyConfig(), depth: bool = False, lidar: bool = True):
+                 safety: SafetyConfig = SafetyConfig(), depth: bool = False, lidar: bool = True,
+                 odometry_noise: OdometryNoise | None = None):
         self.scene = str(scene)
+        self.odometry_noise = odometry_noise
         self.camera_profile = profile(camera) if isinstance(camera, str) else camera
         self.seed = seed
         self.start_xy_yaw = start_xy_yaw
@@ -67,7 +71,8 @@ class SimRobot(Robot):
         from ovnav.sim.renderer import CameraRenderer
         from ovnav.sim.world import World
 
-        self.world = World(resolve_scene(self.scene), camera=self.camera_profile, seed=self.seed)
+        self.world = World(resolve_scene(self.scene), camera=self.camera_profile, seed=self.seed,
+                           odometry_noise=self.odometry_noise)
         self.renderer = CameraRenderer(self.world.model, self.world.camera_name, self.camera_profile.width_px,
                                        self.camera_profile.height_px, self.world.labels, depth=self.depth,
                                        segmentation=True)

@@ -11,7 +11,8 @@ float32 (the text encoder's embedding of the goal text, computed once per distin
 blocked forward move (what the Create 3's bumper reports), else 0; ``goal_text`` str; ``depth_m`` (H, W)
 float32, metres along the optical axis (the segmentation pass's depth buffer; the far clipping distance where
 nothing is drawn), the same key and units as the robot's ZED X depth (``ovnav.hal``); ``odom.x_m``, ``odom.y_m``,
-``odom.yaw_rad`` () float64 arrays, the true pose under the robot's odometry keys; ``visits`` int, the step's code in
+``odom.yaw_rad`` () float64 arrays, the true pose under the robot's odometry keys (the wheel odometry with
+``EnvConfig.odometry_noise``); ``visits`` int, the step's code in
 ``ovnav.nav.visits`` (back where it was, facing where it came from); ``turns`` int, the step's code in
 ``ovnav.nav.turns`` (how many turns since the robot last moved forward); ``episode_pose`` (3,) float32, the pose
 in the episode's start frame [forward_m, left_m, heading_rad] (``ovnav.nav.episode_pose``: GPS and compass).
@@ -57,6 +58,7 @@ from ovnav.scenes.library import resolve_scene
 from ovnav.scenes.vocabulary import VOCABULARY, category_id
 from ovnav.sim.actions import NAV_ACTIONS, Action, prev_action_token
 from ovnav.sim.camera import CameraProfile, profile
+from ovnav.sim.odometry import OdometryNoise
 
 GOAL_TEXT_CHARSET = string.ascii_letters + string.digits + " -'_,."
 GOAL_TEXT_MAX_CHARS = 96
@@ -83,6 +85,12 @@ class EnvConfig:
     """Also offer LOOK_UP / LOOK_DOWN (action space of 6 instead of 4)."""
     episode_order: str = "random"
     """``random`` (drawn with the env's seeded generator) or ``sequential`` (file order, cycling)."""
+    odometry_noise: OdometryNoise | None = None
+    """None: the ``odom.*`` keys are the true pose. Set: the world integrates its wheel ticks with this slip and
+    noise (``ovnav.sim.odometry``), every action runs closed loop on that drifting estimate, as on the robot, and the
+    ``odom.*`` keys report it (``visits`` and ``episode_pose`` stay on the true pose, the simulator's GPS + compass);
+    each ``reset(seed=...)`` reseeds the noise from the env's generator, so an episode drifts the same way whatever
+    ran before it."""
     max_loaded_scenes: int = 4
     """Scenes kept loaded (world, renderer, grids), least recently used evicted first: switching
     to a loaded scene is a reset (tens of ms) instead of a load (about 1 s)."""
@@ -186,7 +194,8 @@ class ObjectNavEnv(gym.Env):
         while len(self._loaded) >= max(1, self.config.max_loaded_scenes):
             _close(self._loaded.popitem(last=False)[1])
         self._check_scene_digest(name)
-        world = World(resolve_scene(name), camera=self.camera, seed=self.world_seed)
+        world = World(resolve_scene(name), camera=self.camera, seed=self.world_seed,
+                      odometry_noise=self.config.odometry_noise)
         renderer = CameraRenderer(world.model, world.camera_name, self.camera.width_px, self.camera.height_px,
                                   world.labels, depth=True, segmentation=True)
         grid, graph = scene_grid(name)
@@ -235,7 +244,8 @@ class ObjectNavEnv(gym.Env):
         super().reset(seed=seed)
         scene = self._begin(self._choose(options))
         episode = self.episode
-        scene.world.reset(episode.start_xy_m[0], episode.start_xy_m[1], episode.start_yaw_rad)
+        odometry_seed = int(self.np_random.integers(2**63)) if self.config.odometry_noise is not None else None
+        scene.world.reset(episode.start_xy_m[0], episode.start_xy_m[1], episode.start_yaw_rad, odometry_seed)
         self._steps, self._collisions, self._path_m = 0, 0, 0.0
         self._done, self._success, self._last_collided = False, False, False
         self._goal_first_seen_step = None
@@ -372,11 +382,13 @@ class ObjectNavEnv(gym.Env):
         return obs, mask_area_units(int(mask.sum()), *mask.shape, self.config.reward)
 
     def _odometry(self) -> dict:
-        """The robot's pose as the robot's odometry keys (``ovnav.hal.contract``; in simulation exact), the
-        step's ``visits`` code against the episode's earlier positions (``ovnav.nav.visits``) and the pose in the
-        episode's start frame (``ovnav.nav.episode_pose``)."""
-        x, y, yaw = (float(v) for v in self._scene.world.pose())
-        return {"odom.x_m": np.array(x), "odom.y_m": np.array(y), "odom.yaw_rad": np.array(yaw),
+        """The robot's pose as the robot's odometry keys (``ovnav.hal.contract``; exact unless
+        ``EnvConfig.odometry_noise`` is set), the step's ``visits`` code against the episode's earlier positions
+        (``ovnav.nav.visits``) and the pose in the episode's start frame (``ovnav.nav.episode_pose``)."""
+        world = self._scene.world
+        x, y, yaw = (float(v) for v in world.pose())
+        odom = world.odometry() if self.config.odometry_noise is not None else (x, y, yaw)
+        return {"odom.x_m": np.array(odom[0]), "odom.y_m": np.array(odom[1]), "odom.yaw_rad": np.array(odom[2]),
                 "visits": visit_code(self.trajectory_xy_m[:-1], x, y, yaw),
                 "episode_pose": self._episode_pose.observe(x, y, yaw)}
 

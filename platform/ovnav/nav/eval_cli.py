@@ -25,6 +25,7 @@ from ovnav.paths import DEFAULT_POLICY
 from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
 from ovnav.sim.camera import PROFILES, parse_image_size
+from ovnav.sim.odometry import parse_noise
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -64,6 +65,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--arrival-stops", default="none", metavar="M,M,...",
                         help="the arrival STOP distances in metres --stop-margins scores with every offset (none: "
                              "off; PolicyConfig.arrival_stop_m)")
+    parser.add_argument("--odometry-noise", default="none", metavar="SLIP,NOISE",
+                        help="drive on drifting wheel odometry: per-wheel scale error std drawn each episode, and "
+                             "relative noise std of every wheel increment, e.g. 0.02,0.05 (none: the true pose; "
+                             "EnvConfig.odometry_noise)")
     add_segmenter_arguments(parser)
 
 
@@ -107,9 +112,10 @@ def run(args: argparse.Namespace) -> int:
     temperature = temperature_from_args(args)
     offsets = parse_offsets(args.stop_offsets) if args.stop_margins else None
     arrivals = parse_arrivals(args.arrival_stops)
+    odometry_noise = parse_noise(args.odometry_noise)
     config = EnvConfig(episodes=args.episodes, camera=args.camera, max_steps=args.max_steps,
                        text_encoder=args.text_encoder, image_size_px=parse_image_size(args.image_size),
-                       teacher=args.audit_teacher)
+                       teacher=args.audit_teacher, odometry_noise=odometry_noise)
     with tqdm(total=len(episodes) * len(seeds), desc=f"eval {args.policy}", disable=args.quiet,
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
@@ -140,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
                "segmenter_weights": None if args.segmenter_weights is None else str(args.segmenter_weights),
                "segmenter_thresholds": None if args.segmenter_thresholds is None else str(args.segmenter_thresholds),
                "lighting_seed": args.lighting_seed,
+               "odometry_noise": None if odometry_noise is None else vars(odometry_noise),
                "summary": summary, "pictures": [str(p) for p in written],
                "episodes": [r.to_dict() for r in result.results]}
         out.parent.mkdir(parents=True, exist_ok=True)

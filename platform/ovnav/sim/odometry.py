@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ovnav.errors import UserError
 from ovnav.sim import robot
 
 
@@ -20,6 +21,26 @@ class OdometryNoise:
     """Std of each wheel's systematic travel scale error, drawn at reset (0.01 = 1 %)."""
     noise_std: float = 0.0
     """Std of the relative error of each wheel increment."""
+
+    def __post_init__(self):
+        for name in ("slip_std", "noise_std"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"OdometryNoise.{name} = {value}: give a finite std >= 0 (0.01 = 1 %)")
+
+
+def parse_noise(text: str) -> OdometryNoise | None:
+    """``"SLIP,NOISE"`` (e.g. ``"0.02,0.05"``: 2 % per-wheel scale error, 5 % per-increment noise) or ``"none"``."""
+    if text.strip().lower() == "none":
+        return None
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError("two values")
+        return OdometryNoise(slip_std=float(parts[0]), noise_std=float(parts[1]))
+    except ValueError as err:
+        raise UserError(f"odometry noise {text!r}: give SLIP,NOISE, two stds >= 0 such as 0.02,0.05 "
+                        f"(or none) ({err})") from None
 
 
 def wrap_angle(angle_rad: float) -> float:
@@ -35,6 +56,10 @@ class WheelOdometry:
         self._rng = np.random.default_rng(seed)
         self._metres_per_tick = 2 * math.pi * robot.WHEEL_RADIUS_M / robot.ENCODER_TICKS_PER_REV
         self.reset((0.0, 0.0, 0.0), (0, 0))
+
+    def reseed(self, seed: int) -> None:
+        """Draw the noise from a fresh generator seeded with ``seed`` from the next ``reset`` on."""
+        self._rng = np.random.default_rng(seed)
 
     def reset(self, pose: tuple[float, float, float], ticks: tuple[int, int]) -> None:
         """Start at ``pose`` with the encoders at ``ticks`` (left, right)."""

@@ -121,9 +121,11 @@ class World:
 
     # -- state -------------------------------------------------------------------------------------
 
-    def reset(self, x_m: float, y_m: float, yaw_rad: float) -> None:
+    def reset(self, x_m: float, y_m: float, yaw_rad: float, odometry_seed: int | None = None) -> None:
         """Put the robot at rest at ``(x_m, y_m)`` facing ``yaw_rad``; resets the scene's state,
-        the controller, the odometry (to this pose), the camera tilt and the lidar pattern."""
+        the controller, the odometry (to this pose), the camera tilt and the lidar pattern.
+        ``odometry_seed``: draw the odometry noise from here on from a generator with this seed (None: go on
+        with the current one), so an episode's drift need not depend on the episodes before it."""
         mujoco.mj_resetData(self.model, self.data)
         self._root.qpos[:3] = (x_m, y_m, self._floor_height_m(x_m, y_m))
         self._root.qpos[3:7] = _yaw_quat(yaw_rad)
@@ -133,6 +135,8 @@ class World:
         mujoco.mj_step(self.model, self.data, round(_SETTLE_S / self.model.opt.timestep))
         self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
+        if odometry_seed is not None:
+            self._odometry.reseed(odometry_seed)
         self._odometry.reset(self.pose(), self._sensors.wheel_ticks(self.data))
         self._lidar.reset()
 
