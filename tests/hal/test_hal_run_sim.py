@@ -136,6 +136,25 @@ def test_bad_inputs_are_user_errors(tmp_path, capsys):
     assert "model.safetensors" in capsys.readouterr().err
     assert main(["run", "--backend", "sim", "--goal", "bed", "--temperature", "-1", "--quiet"]) == 2
     assert "--temperature -1" in capsys.readouterr().err
+    assert main(["run", "--backend", "replay", "--odometry-noise", "0.01,0.02", "--goal", "x", "--quiet"]) == 2
+    assert "only the sim backend" in capsys.readouterr().err
+    assert main(["run", "--backend", "sim", "--odometry-noise", "0.01", "--goal", "bed", "--quiet"]) == 2
+    assert "SLIP,NOISE" in capsys.readouterr().err
+
+
+def test_only_the_simulators_masks_keep_the_arrival_stop(sim_run):
+    from types import SimpleNamespace
+
+    from ovnav.hal.replay_robot import ReplayRobot
+    from ovnav.hal.run_cli import masks_are_predicted
+
+    _, out = sim_run
+    robot = ReplayRobot(out / "run.mcap")
+    assert robot.recorded_segmenter == "gt"
+    assert not masks_are_predicted("recorded", robot)  # a sim run on GT masks, replayed as it ran
+    assert not masks_are_predicted("gt", robot) and not masks_are_predicted("none", robot)
+    assert masks_are_predicted("embedded", robot) and masks_are_predicted("yoloe", robot)
+    assert masks_are_predicted("recorded", SimpleNamespace())  # a recording that does not say: a model's masks
 
 
 def test_replay_reports_the_recorded_bumps_whatever_the_policy_chooses(tmp_path):

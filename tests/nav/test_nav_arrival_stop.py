@@ -114,3 +114,20 @@ def test_a_checkpoint_with_the_arrival_stop_ends_its_episodes_where_the_sweep_sa
               "--out", str(tmp_path / "bad")])
     assert "must be > 0" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
+    _check_off_on_predicted_masks(ruled, path, results)
+
+
+def _check_off_on_predicted_masks(ruled, episodes_path, without_rule: list[EpisodeResult]) -> None:
+    """On a segmenter's masks the checkpoint runs as if it had no arrival STOP (its episodes end as the run without
+    the rule did), while ``NavigationPolicy`` on the simulator's masks keeps it."""
+    from ovnav.nav.env import EnvConfig
+    from ovnav.nav.episodes import load
+    from ovnav.nav.evaluate import evaluate
+    from ovnav.policy.navigator import NavigationPolicy
+
+    config = EnvConfig(episodes=str(episodes_path), max_steps=60)
+    run = evaluate(config, load(episodes_path)[:6], str(ruled), [0], predicted_masks=True)
+    assert [(r.steps, r.stopped) for r in run.results] == [(r.steps, r.stopped) for r in without_rule]
+    assert NavigationPolicy(ruled, predicted_masks=True).arrival_stop_m is None
+    assert NavigationPolicy(ruled).arrival_stop_m == pytest.approx(json.loads((ruled / "config.json").read_text())
+                                                                   ["arrival_stop_m"])

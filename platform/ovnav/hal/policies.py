@@ -117,11 +117,11 @@ class CheckpointPolicy:
     """A trained OVSegDT checkpoint through the policy package's ``NavigationPolicy`` (greedy at
     ``temperature`` 0, else drawing from softmax(logits / temperature))."""
 
-    def __init__(self, path: str | Path, temperature: float = 0.0, seed: int = 0):
+    def __init__(self, path: str | Path, temperature: float = 0.0, seed: int = 0, predicted_masks: bool = False):
         from ovnav.policy.navigator import NavigationPolicy
 
         self.name = Path(path).name
-        self.policy = NavigationPolicy(path, temperature=temperature, seed=seed)
+        self.policy = NavigationPolicy(path, temperature=temperature, seed=seed, predicted_masks=predicted_masks)
         self.config = self.policy.config
         self.text_encoder = self.config.text_encoder
 
@@ -148,9 +148,11 @@ def takes_depth(name: str | None) -> bool:
     return config.goal_depth_input or config.free_space_input or config.arrival_stop_m is not None
 
 
-def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0) -> NavPolicy:
+def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0,
+                 predicted_masks: bool = False) -> NavPolicy:
     """``random`` (any backend), ``expert`` or ``shortest-path`` (sim teachers), or a policy directory
-    (acting greedily at ``temperature`` 0, else drawing from softmax(logits / temperature), seeded by ``seed``)."""
+    (acting greedily at ``temperature`` 0, else drawing from softmax(logits / temperature), seeded by ``seed``;
+    on a segmenter's masks, ``predicted_masks``, without its arrival STOP)."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -158,5 +160,6 @@ def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.
         return RandomPolicy(seed)
     if name in TEACHERS:
         return ExpertPolicy(robot, name, seed)
-    return CheckpointPolicy(resolve_policy_path(name), temperature=temperature, seed=seed)
+    return CheckpointPolicy(resolve_policy_path(name), temperature=temperature, seed=seed,
+                            predicted_masks=predicted_masks)
 

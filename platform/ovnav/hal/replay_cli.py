@@ -64,10 +64,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ovnav.hal.policies import build_policy
     from ovnav.hal.replay_robot import ReplayRobot
-    from ovnav.hal.run_cli import navigate
+    from ovnav.hal.run_cli import masks_are_predicted, navigate
 
     robot = ReplayRobot(args.log)
-    policy = AgreementPolicy(build_policy(args.policy, robot, args.seed))
+    predicted = masks_are_predicted(args.segmenter or "recorded", robot)
+    policy = AgreementPolicy(build_policy(args.policy, robot, args.seed, predicted_masks=predicted))
     run_args = argparse.Namespace(backend="replay", scene=None, segmenter=args.segmenter,
                                   segmenter_weights=args.segmenter_weights, record=None,
                                   max_steps=10**9, quiet=True, topdown=None, image_size=args.image_size)

@@ -92,6 +92,11 @@ class ReplayRobot(Robot):
     def disconnect(self) -> None:
         self._connected = False
 
+    @property
+    def recorded_segmenter(self) -> str | None:
+        """The segmenter the recorded run took its goal masks from (its ``/run`` message; None when it has none)."""
+        return self.steps[0].messages.get(T.RUN, {}).get("segmenter")
+
     def goals(self) -> list[str]:
         """The recorded goals in order."""
         return [s.goal for i, s in enumerate(self.steps) if i == 0 or s.messages[T.STEP]["step"] == 0]

@@ -96,6 +96,20 @@ def make_robot(args: argparse.Namespace, depth: bool = False) -> Robot:
     return robot
 
 
+def mask_source(args: argparse.Namespace) -> str:
+    """The goal masks' source: ``--segmenter`` or the backend's default (``DEFAULT_SEGMENTER``)."""
+    return args.segmenter or DEFAULT_SEGMENTER[args.backend]
+
+
+def masks_are_predicted(source: str, robot: Robot) -> bool:
+    """Whether the masks of ``source`` (a ``mask_source``) come from a perception model (``embedded``, ``yoloe``; for
+    ``recorded``, whatever the recording ran, a model when it does not say) rather than the simulator's segmentation
+    (``gt``) or nothing (``none``). A checkpoint then runs without its arrival STOP (``NavigationPolicy``)."""
+    if source == "recorded":
+        source = getattr(robot, "recorded_segmenter", None) or "unknown"
+    return source not in ("gt", "none")
+
+
 def make_masker(name: str, weights: Path | None = None):
     """(obs, goal) -> (H, W) uint8 mask from a perception segmenter, the recorded mask, or none (empty)."""
     if name == "none":
@@ -172,7 +186,7 @@ def navigate(args: argparse.Namespace, robot: Robot, policy, goals: list[str], o
     from ovnav.hal.lidar_map import LidarMap
     from ovnav.hal.motion import execute_action
 
-    segmenter = args.segmenter or DEFAULT_SEGMENTER[args.backend]
+    segmenter = mask_source(args)
     masker = make_masker(segmenter, args.segmenter_weights)
     embed = make_embedder(policy.text_encoder)
     recorder = None
@@ -232,17 +246,18 @@ def run(args: argparse.Namespace) -> int:
 
     temperature = temperature_from_args(args)
     robot = make_robot(args, depth=takes_depth(args.policy))
+    predicted = masks_are_predicted(mask_source(args), robot)
     goals = list(args.goal)
     agreement = None
     if args.backend == "replay":
         from ovnav.hal.replay_cli import AgreementPolicy
 
         goals = goals or robot.goals()
-        policy = agreement = AgreementPolicy(build_policy(args.policy, robot, args.seed, temperature))
+        policy = agreement = AgreementPolicy(build_policy(args.policy, robot, args.seed, temperature, predicted))
     else:
         if not goals:
             raise UserError("give at least one --goal, e.g. --goal \"white box\"")
-        policy = build_policy(args.policy, robot, args.seed, temperature)
+        policy = build_policy(args.policy, robot, args.seed, temperature, predicted)
     try:
         result = navigate(args, robot, policy, goals)
     except Terminated:

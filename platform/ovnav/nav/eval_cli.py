@@ -120,7 +120,8 @@ def run(args: argparse.Namespace) -> int:
               unit="ep") as bar:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
                           wrap=functools.partial(wrap_from_args, args=args), workers=args.workers,
-                          temperature=temperature, stop_margins=args.stop_margins)
+                          temperature=temperature, stop_margins=args.stop_margins,
+                          predicted_masks=args.segmenter not in (None, "gt"))
     summary = summarise(result.results)
     print(table(summary))
     if offsets is not None:

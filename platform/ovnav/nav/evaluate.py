@@ -8,6 +8,7 @@ scene (each scene is loaded once) and once per seed; the seed drives the policy'
 env's generator (seed ``s``: episode ``i`` resets with ``seed = s * 1_000_003 + i``).
 """
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -27,7 +28,8 @@ from ovnav.policy.goal_memory import GoalMemory
 from ovnav.sim.camera import profile as camera_profile
 
 CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
-"""``load_navigation_policy(path, seed, temperature) -> policy`` with ``reset(seed)`` and ``act(obs, env) -> int``."""
+"""``load_navigation_policy(path, seed, temperature, predicted_masks=...) -> policy`` with ``reset(seed)`` and
+``act(obs, env) -> int``."""
 
 
 class Policy(Protocol):
@@ -56,10 +58,11 @@ class TeacherPolicy:
         return int(self.teacher.act(state))
 
 
-def load_policy(spec: str, seed: int, temperature: float = 0.0) -> Policy:
+def load_policy(spec: str, seed: int, temperature: float = 0.0, predicted_masks: bool = False) -> Policy:
     """A teacher name (``expert``, ``shortest-path``, ``random``), a checkpoint path or the name of a
     shipped policy under ``policies/`` (``ovsegdt``); a checkpoint acts greedily at ``temperature`` 0,
-    else draws its actions from softmax(logits / temperature) (seeded by ``seed``)."""
+    else draws its actions from softmax(logits / temperature) (seeded by ``seed``), and on a segmenter's masks
+    (``predicted_masks``) without its arrival STOP."""
     if spec in TEACHERS:
         return TeacherPolicy(spec, seed)
     try:
@@ -72,7 +75,7 @@ def load_policy(spec: str, seed: int, temperature: float = 0.0) -> Policy:
     except ImportError as err:
         raise UserError(f"evaluating checkpoints needs {module_name} ({err}); it is not installed in this "
                         "checkout yet") from err
-    return getattr(module, func)(path, seed=seed, temperature=temperature)
+    return getattr(module, func)(path, seed=seed, temperature=temperature, predicted_masks=predicted_masks)
 
 
 @dataclass
@@ -130,7 +133,7 @@ def run_episode(env: ObjectNavEnv, policy: Policy, episode: Episode, seed: int, 
 def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds: list[int],
              pictures: int = 0, progress: Callable[[], None] | None = None,
              wrap: Callable[[ObjectNavEnv], Any] | None = None, workers: int = 1,
-             temperature: float = 0.0, stop_margins: bool = False) -> EvalRun:
+             temperature: float = 0.0, stop_margins: bool = False, predicted_masks: bool = False) -> EvalRun:
     """Run every episode once per seed; keep the trajectories of the first ``pictures`` episodes.
 
     ``wrap`` turns the env into the one the policy sees (e.g. predicted goal masks,
@@ -140,10 +143,12 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     (greedy or sampled), the expert and shortest path give the same records, while the random
     teacher's and a wrapper's random draws come from other streams. ``temperature`` > 0: checkpoints
     draw their actions instead of taking the argmax. ``stop_margins``: keep a greedy checkpoint's
-    ``EpisodeResult.stop_candidates`` (``ovnav.nav.stop_offset``)."""
+    ``EpisodeResult.stop_candidates`` (``ovnav.nav.stop_offset``). ``predicted_masks``: ``wrap`` gives a segmenter's
+    masks, so checkpoints run without their arrival STOP (``NavigationPolicy.arrival_stop_m``)."""
     ordered = sorted(episodes, key=lambda e: e.scene)
     pictured = {e.episode_id for e in episodes[:pictures]}
-    first = load_policy(policy_spec, seeds[0], temperature)
+    load = functools.partial(load_policy, predicted_masks=predicted_masks)
+    first = load(policy_spec, seeds[0], temperature)
     if stop_margins and (temperature > 0 or not hasattr(first, "decide")):
         raise UserError(f"STOP margins replay only a greedy checkpoint's episodes; {policy_spec} is "
                         f"{'sampled' if temperature > 0 else 'a teacher'} (drop --sample/--temperature, or "
@@ -153,13 +158,13 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
         config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects
     if workers > 1:
         return _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictured, progress, wrap,
-                                    workers, stop_margins)
+                                    workers, stop_margins, predicted_masks)
     run = EvalRun()
     base = ObjectNavEnv(config, episodes=ordered)
     env = wrap(base) if wrap is not None else base
     try:
         for seed in seeds:
-            policy = first if seed == seeds[0] else load_policy(policy_spec, seed, temperature)
+            policy = first if seed == seeds[0] else load(policy_spec, seed, temperature)
             for index, episode in enumerate(ordered):
                 run.results.append(run_episode(env, policy, episode, seed, index, stop_margins))
                 if seed == seeds[0] and episode.episode_id in pictured:
@@ -181,13 +186,14 @@ _WORKER: dict[str, Any] = {}
 
 
 def _start_worker(config: EnvConfig, ordered: list[Episode], policy_spec: str, temperature: float, wrap,
-                  threads: int, stop_margins: bool) -> None:
+                  threads: int, stop_margins: bool, predicted_masks: bool) -> None:
     import torch
 
     torch.set_num_threads(threads)
     base = ObjectNavEnv(config, episodes=ordered)
     _WORKER.update(base=base, env=wrap(base) if wrap is not None else base, policy_spec=policy_spec,
-                   temperature=temperature, policies={}, ordered=ordered, stop_margins=stop_margins)
+                   temperature=temperature, policies={}, ordered=ordered, stop_margins=stop_margins,
+                   predicted_masks=predicted_masks)
 
 
 def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | None, Any]:
@@ -195,7 +201,7 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
     seed, index, keep_trajectory = task
     w = _WORKER
     if seed not in w["policies"]:
-        w["policies"][seed] = load_policy(w["policy_spec"], seed, w["temperature"])
+        w["policies"][seed] = load_policy(w["policy_spec"], seed, w["temperature"], w["predicted_masks"])
     env, base, episode = w["env"], w["base"], w["ordered"][index]
     if hasattr(env, "seg_metrics"):
         env.seg_metrics = type(env.seg_metrics)()
@@ -208,7 +214,7 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
 
 
 def _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictured, progress, wrap,
-                         workers, stop_margins) -> EvalRun:
+                         workers, stop_margins, predicted_masks) -> EvalRun:
     import multiprocessing as mp
     import os
 
@@ -218,7 +224,7 @@ def _evaluate_in_workers(config, ordered, policy_spec, temperature, seeds, pictu
     run = EvalRun()
     with mp.get_context("spawn").Pool(workers, _start_worker,
                                        (config, ordered, policy_spec, temperature, wrap, threads,
-                                        stop_margins)) as pool:
+                                        stop_margins, predicted_masks)) as pool:
         for (seed, index, _), (result, trajectory, seg) in zip(tasks, pool.imap(_worker_episode, tasks)):
             run.results.append(result)
             if trajectory is not None:

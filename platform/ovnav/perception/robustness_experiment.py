@@ -126,7 +126,8 @@ def _evaluate(args: argparse.Namespace, policy: Path, seed: int, thresholds: str
     wrap = functools.partial(wrap_env, segmenter=args.segmenter, weights=args.segmenter_weights,
                              thresholds=thresholds, lighting_seed=lighting_seed,
                              segmenter_image_size_px=parse_image_size(args.segmenter_image_size))
-    run = evaluate(config, episodes, str(policy), [seed], wrap=wrap, workers=args.workers)
+    run = evaluate(config, episodes, str(policy), [seed], wrap=wrap, workers=args.workers,
+                   predicted_masks=args.segmenter not in (None, "gt"))
     summary, seg = summarise(run.results), run.seg_metrics.summary()
     scores = {"sr": summary["sr"]["mean"], "spl": summary["spl"]["mean"],
               "collisions": summary["collisions"]["mean"], "fpr": seg["fpr"], "fnr": seg["fnr"],

@@ -154,9 +154,11 @@ def load_checkpoint(path: str | Path, device: torch.device | str = "cpu") -> Che
 
 
 def load_navigation_policy(path: str | Path, seed: int = 0, temperature: float = 0.0,
-                           image_weights: str | Path | None = None):
+                           image_weights: str | Path | None = None, predicted_masks: bool = False):
     """The evaluator's hook (``ovnav.nav.evaluate.CHECKPOINT_HOOK``): a ``NavigationPolicy`` with
-    ``reset(seed)`` and ``act(obs, env) -> int``; greedy at ``temperature`` 0, else sampled (seeded by ``seed``)."""
+    ``reset(seed)`` and ``act(obs, env) -> int``; greedy at ``temperature`` 0, else sampled (seeded by ``seed``);
+    ``predicted_masks``: the goal masks come from a segmenter (the arrival STOP is then off)."""
     from ovnav.policy.navigator import NavigationPolicy
 
-    return NavigationPolicy(path, image_weights=image_weights, temperature=temperature, seed=seed)
+    return NavigationPolicy(path, image_weights=image_weights, temperature=temperature, seed=seed,
+                            predicted_masks=predicted_masks)

@@ -11,7 +11,8 @@ of the start frame, ``ovnav.nav.episode_pose``). A policy that takes the turn co
 needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
 (``ovnav.nav.turns``), as the env does. A policy with the arrival STOP (``PolicyConfig.arrival_stop_m``) needs
 ``depth_m`` and the odometry pose: the navigator remembers where it has seen the goal (``ovnav.policy.goal_memory``)
-and STOPs once the robot is that close to it, whatever the network chose.
+and STOPs once the robot is that close to it, whatever the network chose; on a segmenter's masks
+(``predicted_masks``) the rule is off.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
@@ -58,12 +59,16 @@ class NavigationPolicy:
     """Greedy (``temperature`` 0) or seeded sampled actions of a checkpoint for one environment."""
 
     def __init__(self, path: str | Path, image_weights: str | Path | None = None, temperature: float = 0.0,
-                 seed: int = 0, device: str = "cpu") -> None:
+                 seed: int = 0, device: str = "cpu", predicted_masks: bool = False) -> None:
         from ovnav.policy.checkpoint import load_checkpoint
         from ovnav.policy.image_encoder import build_image_encoder
 
         checkpoint = load_checkpoint(path, device)
         self.config, self.metadata = checkpoint.config, checkpoint.metadata
+        self.arrival_stop_m = None if predicted_masks else self.config.arrival_stop_m
+        """The arrival STOP in force: the config's on the simulator's goal masks, off on a segmenter's
+        (``predicted_masks``): there a confident false positive plants a goal point and the rule STOPs beside the
+        wrong object (``ovnav.policy.goal_memory``)."""
         self.encoder = build_image_encoder(self.config.image_encoder, image_weights, self.config.image_px,
                                            self.config.image_regions)
         self.runner = PolicyRunner(checkpoint.model, n_envs=1, device=device)
@@ -89,8 +94,8 @@ class NavigationPolicy:
 
     def decide(self, obs: dict[str, Any]) -> tuple[int, np.ndarray, float]:
         """One step: (action index, the policy's action probabilities (A,) at temperature 1, value estimate); the
-        action is STOP (0) whenever the arrival STOP fires (``PolicyConfig.arrival_stop_m``), the probabilities
-        stay the network's."""
+        action is STOP (0) whenever the arrival STOP fires (``arrival_stop_m``), the probabilities stay the
+        network's."""
         text = np.asarray(obs["goal_embedding"], dtype=np.float32)
         if text.shape != (self.config.text_dim,):
             raise UserError(f"goal_embedding has shape {text.shape}, but this policy was trained with the "
@@ -105,7 +110,7 @@ class NavigationPolicy:
         prev = torch.tensor([self.config.step_token(prev_action, bumped, self._visits(obs),
                                                     self._turn_count.observe(prev_action, bumped))])
         depth = free = None
-        arrival = self.config.arrival_stop_m is not None
+        arrival = self.arrival_stop_m is not None
         if (self.config.goal_depth_input or self.config.free_space_input or arrival) and obs.get("depth_m") is None:
             raise UserError("this policy takes the depth image, but the observation has no 'depth_m'; give the "
                             "depth image in metres at the goal mask's size (on the robot: depth = true under [zedx])")
@@ -121,7 +126,7 @@ class NavigationPolicy:
         action = choose_action(logits[0], self.temperature, self._generator)
         if arrival:
             seen_m = self._goal_memory.observe(obs["depth_m"], obs["goal_mask"], *self._odometry(obs, "arrival STOP"))
-            if seen_m <= self.config.arrival_stop_m:
+            if seen_m <= self.arrival_stop_m:
                 action = 0
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
 
