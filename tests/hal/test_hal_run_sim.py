@@ -176,3 +176,22 @@ def test_replay_reports_the_recorded_bumps_whatever_the_policy_chooses(tmp_path)
     except EndOfRun:
         pass
     assert bumps == recorded
+
+
+def test_the_sim_robots_odometry_drifts_with_noise():
+    import math
+
+    from ovnav.hal.motion import execute_action
+    from ovnav.hal.sim_robot import SimRobot
+    from ovnav.sim.actions import Action
+    from ovnav.sim.odometry import OdometryNoise
+
+    errors_m = {}
+    for noise in (None, OdometryNoise(slip_std=0.03, noise_std=0.05)):
+        with SimRobot("studio", seed=3, lidar=False, odometry_noise=noise) as robot:
+            for action in (Action.MOVE_FORWARD, Action.TURN_LEFT, Action.MOVE_FORWARD):
+                execute_action(robot, action)
+            odometry = robot.get_odometry()
+            x, y, _ = odometry["gt.pose"]
+            errors_m[noise is None] = math.hypot(odometry["odom.x_m"] - x, odometry["odom.y_m"] - y)
+    assert errors_m[True] < 0.001 < errors_m[False]  # exact wheels: the physics' own slip, well under a mm
