@@ -195,3 +195,10 @@ def test_the_sim_robots_odometry_drifts_with_noise():
             x, y, _ = odometry["gt.pose"]
             errors_m[noise is None] = math.hypot(odometry["odom.x_m"] - x, odometry["odom.y_m"] - y)
     assert errors_m[True] < 0.001 < errors_m[False]  # exact wheels: the physics' own slip, well under a mm
+
+
+@pytest.mark.parametrize("segmenter, arrival", [("gt", "1 m"), ("embedded", "off on the embedded segmenter's masks")])
+def test_a_run_of_the_shipped_policy_says_whether_its_arrival_stop_is_on(segmenter, arrival, tmp_path, capsys):
+    assert main(["run", "--backend", "sim", "--goal", "bed", "--max-steps", "2", "--image-size", "90x160",
+                 "--segmenter", segmenter, "--topdown", str(tmp_path / "t.png"), "--quiet", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["arrival_stop"] == arrival

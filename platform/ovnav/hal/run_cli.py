@@ -235,7 +235,7 @@ def summary_text(summary: dict[str, Any]) -> str:
     lines.append(f"actions: {summary['action_counts']}; median policy time {summary['median_inference_ms']} ms")
     if summary["safety_events"]:
         lines.append(f"safety: {', '.join(summary['safety_events'])}")
-    for key in ("agreement", "interrupted", "recording", "topdown"):
+    for key in ("arrival_stop", "agreement", "interrupted", "recording", "topdown"):
         if key in summary:
             lines.append(f"{key}: {summary[key]}")
     return "\n".join(lines)
@@ -264,6 +264,11 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write("terminated: the robot was sent a zero twist\n")
         return 143
     summary = {"policy": policy.name, **result.summary()}
+    checkpoint = getattr(policy, "inner", policy)
+    if getattr(getattr(checkpoint, "config", None), "arrival_stop_m", None) is not None:
+        in_force = checkpoint.policy.arrival_stop_m
+        summary["arrival_stop"] = (f"{in_force:g} m" if in_force is not None
+                                   else f"off on the {mask_source(args)} segmenter's masks")
     if agreement is not None:
         summary["agreement"] = agreement.report()
     if args.record is not None:
