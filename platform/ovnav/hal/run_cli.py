@@ -102,12 +102,13 @@ def mask_source(args: argparse.Namespace) -> str:
 
 
 def masks_are_predicted(source: str, robot: Robot) -> bool:
-    """Whether the masks of ``source`` (a ``mask_source``) come from a perception model (``embedded``, ``yoloe``; for
-    ``recorded``, whatever the recording ran, a model when it does not say) rather than the simulator's segmentation
-    (``gt``) or nothing (``none``). A checkpoint then runs without its arrival STOP (``NavigationPolicy``)."""
+    """Whether the masks of ``source`` (a ``mask_source``) come from a perception model (``segmenter_predicts``; for
+    ``recorded``, whatever the recording ran, a model when it does not say)."""
+    from ovnav.perception.predicted_masks import segmenter_predicts
+
     if source == "recorded":
         source = getattr(robot, "recorded_segmenter", None) or "unknown"
-    return source not in ("gt", "none")
+    return segmenter_predicts(source)
 
 
 def make_masker(name: str, weights: Path | None = None):

@@ -22,7 +22,7 @@ from ovnav.nav.evaluate import evaluate, save_pictures
 from ovnav.nav.metrics import summarise
 from ovnav.nav.stop_offset import OFFSETS, parse_arrivals, parse_offsets, sweep, sweep_table
 from ovnav.paths import DEFAULT_POLICY
-from ovnav.perception.predicted_masks import add_segmenter_arguments, wrap_from_args
+from ovnav.perception.predicted_masks import add_segmenter_arguments, segmenter_predicts, wrap_from_args
 from ovnav.policy.temperature import add_temperature_arguments, temperature_from_args
 from ovnav.sim.camera import PROFILES, parse_image_size
 from ovnav.sim.odometry import parse_noise
@@ -121,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
         result = evaluate(config, episodes, args.policy, seeds, pictures=args.pictures, progress=bar.update,
                           wrap=functools.partial(wrap_from_args, args=args), workers=args.workers,
                           temperature=temperature, stop_margins=args.stop_margins,
-                          predicted_masks=args.segmenter not in (None, "gt"))
+                          predicted_masks=segmenter_predicts(args.segmenter))
     summary = summarise(result.results)
     print(table(summary))
     if offsets is not None:

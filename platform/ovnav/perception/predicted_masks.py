@@ -135,6 +135,13 @@ class PredictedMaskEnv(gym.Wrapper):
         super().close()
 
 
+def segmenter_predicts(segmenter: str | None) -> bool:
+    """Whether goal masks from ``segmenter`` come from a perception model (``embedded``, ``yoloe``) rather than the
+    simulator's segmentation (None or ``gt``) or nothing (``none``); a checkpoint then runs without its arrival STOP
+    (``ovnav.policy.navigator.NavigationPolicy``)."""
+    return segmenter not in (None, "gt", "none")
+
+
 def wrap_env(env: gym.Env, segmenter: str | None, weights: str | Path | None = None,
              thresholds: str | Path | None = None, lighting_seed: int | None = None,
              segmenter_image_size_px: tuple[int, int] | None = None) -> gym.Env:

@@ -117,7 +117,7 @@ def _evaluate(args: argparse.Namespace, policy: Path, seed: int, thresholds: str
     from ovnav.nav.episodes import load
     from ovnav.nav.evaluate import evaluate
     from ovnav.nav.metrics import summarise
-    from ovnav.perception.predicted_masks import wrap_env
+    from ovnav.perception.predicted_masks import segmenter_predicts, wrap_env
     from ovnav.sim.camera import parse_image_size
 
     episodes = load(args.episodes)[: args.eval_n]
@@ -127,7 +127,7 @@ def _evaluate(args: argparse.Namespace, policy: Path, seed: int, thresholds: str
                              thresholds=thresholds, lighting_seed=lighting_seed,
                              segmenter_image_size_px=parse_image_size(args.segmenter_image_size))
     run = evaluate(config, episodes, str(policy), [seed], wrap=wrap, workers=args.workers,
-                   predicted_masks=args.segmenter not in (None, "gt"))
+                   predicted_masks=segmenter_predicts(args.segmenter))
     summary, seg = summarise(run.results), run.seg_metrics.summary()
     scores = {"sr": summary["sr"]["mean"], "spl": summary["spl"]["mean"],
               "collisions": summary["collisions"]["mean"], "fpr": seg["fpr"], "fnr": seg["fnr"],
