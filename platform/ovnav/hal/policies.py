@@ -117,11 +117,13 @@ class CheckpointPolicy:
     """A trained OVSegDT checkpoint through the policy package's ``NavigationPolicy`` (greedy at
     ``temperature`` 0, else drawing from softmax(logits / temperature))."""
 
-    def __init__(self, path: str | Path, temperature: float = 0.0, seed: int = 0, predicted_masks: bool = False):
+    def __init__(self, path: str | Path, temperature: float = 0.0, seed: int = 0, predicted_masks: bool = False,
+                 camera_height_m: float | None = None):
         from ovnav.policy.navigator import NavigationPolicy
 
         self.name = Path(path).name
-        self.policy = NavigationPolicy(path, temperature=temperature, seed=seed, predicted_masks=predicted_masks)
+        self.policy = NavigationPolicy(path, temperature=temperature, seed=seed, predicted_masks=predicted_masks,
+                                       camera_height_m=camera_height_m)
         self.config = self.policy.config
         self.text_encoder = self.config.text_encoder
 
@@ -135,8 +137,8 @@ class CheckpointPolicy:
 
 def takes_depth(name: str | None) -> bool:
     """Whether the policy ``name`` (as ``build_policy`` takes it) reads the depth image: a checkpoint with the
-    goal-depth or the free-space input or the arrival STOP (``PolicyConfig.goal_depth_input``, ``free_space_input``,
-    ``arrival_stop_m``). Reads the checkpoint's config only."""
+    goal-depth or the free-space input, the arrival STOP or the depth explorer (``PolicyConfig.goal_depth_input``,
+    ``free_space_input``, ``arrival_stop_m``, ``explore_until_seen``). Reads the checkpoint's config only."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -145,14 +147,28 @@ def takes_depth(name: str | None) -> bool:
     from ovnav.policy.checkpoint import read_config
 
     config = read_config(resolve_policy_path(name))
-    return config.goal_depth_input or config.free_space_input or config.arrival_stop_m is not None
+    return (config.goal_depth_input or config.free_space_input or config.arrival_stop_m is not None
+            or config.explore_until_seen)
+
+
+def camera_height_m(robot) -> float | None:
+    """Height above the floor of the robot's camera: the sim profile's mount, the ZED X's (``[zedx].mount_height_m``),
+    or the recording's; None when the robot does not say (the policy then keeps its config's)."""
+    profile = getattr(robot, "camera_profile", None)
+    if profile is not None:
+        return profile.mount_height_m
+    config = getattr(robot, "config", None)
+    if getattr(config, "zedx", None) is not None:
+        return config.zedx.mount_height_m
+    return getattr(robot, "camera_height_m", None)
 
 
 def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0,
                  predicted_masks: bool = False) -> NavPolicy:
     """``random`` (any backend), ``expert`` or ``shortest-path`` (sim teachers), or a policy directory
     (acting greedily at ``temperature`` 0, else drawing from softmax(logits / temperature), seeded by ``seed``;
-    on a segmenter's masks, ``predicted_masks``, without its arrival STOP)."""
+    on a segmenter's masks, ``predicted_masks``, without its arrival STOP; its depth explorer placed for the robot's
+    camera, ``camera_height_m``)."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -161,5 +177,5 @@ def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.
     if name in TEACHERS:
         return ExpertPolicy(robot, name, seed)
     return CheckpointPolicy(resolve_policy_path(name), temperature=temperature, seed=seed,
-                            predicted_masks=predicted_masks)
+                            predicted_masks=predicted_masks, camera_height_m=camera_height_m(robot))
 

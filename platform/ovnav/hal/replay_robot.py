@@ -97,6 +97,12 @@ class ReplayRobot(Robot):
         """The segmenter the recorded run took its goal masks from (its ``/run`` message; None when it has none)."""
         return self.steps[0].messages.get(T.RUN, {}).get("segmenter")
 
+    @property
+    def camera_height_m(self) -> float | None:
+        """Mount height of the recorded run's camera (its ``/run`` message's sim profile; None when it has none)."""
+        camera = self.steps[0].messages.get(T.RUN, {}).get("camera") or {}
+        return (camera.get("sim_profile") or {}).get("mount_height_m")
+
     def goals(self) -> list[str]:
         """The recorded goals in order."""
         return [s.goal for i, s in enumerate(self.steps) if i == 0 or s.messages[T.STEP]["step"] == 0]

@@ -28,8 +28,8 @@ from ovnav.policy.goal_memory import GoalMemory
 from ovnav.sim.camera import profile as camera_profile
 
 CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
-"""``load_navigation_policy(path, seed, temperature, predicted_masks=...) -> policy`` with ``reset(seed)`` and
-``act(obs, env) -> int``."""
+"""``load_navigation_policy(path, seed, temperature, predicted_masks=..., camera_height_m=...) -> policy`` with
+``reset(seed)`` and ``act(obs, env) -> int``."""
 
 
 class Policy(Protocol):
@@ -58,11 +58,13 @@ class TeacherPolicy:
         return int(self.teacher.act(state))
 
 
-def load_policy(spec: str, seed: int, temperature: float = 0.0, predicted_masks: bool = False) -> Policy:
+def load_policy(spec: str, seed: int, temperature: float = 0.0, predicted_masks: bool = False,
+                camera_height_m: float | None = None) -> Policy:
     """A teacher name (``expert``, ``shortest-path``, ``random``), a checkpoint path or the name of a
     shipped policy under ``policies/`` (``ovsegdt``); a checkpoint acts greedily at ``temperature`` 0,
-    else draws its actions from softmax(logits / temperature) (seeded by ``seed``), and on a segmenter's masks
-    (``predicted_masks``) without its arrival STOP."""
+    else draws its actions from softmax(logits / temperature) (seeded by ``seed``), on a segmenter's masks
+    (``predicted_masks``) without its arrival STOP, and places its depth explorer's points for a camera
+    ``camera_height_m`` above the floor (default: its config's)."""
     if spec in TEACHERS:
         return TeacherPolicy(spec, seed)
     try:
@@ -75,7 +77,8 @@ def load_policy(spec: str, seed: int, temperature: float = 0.0, predicted_masks:
     except ImportError as err:
         raise UserError(f"evaluating checkpoints needs {module_name} ({err}); it is not installed in this "
                         "checkout yet") from err
-    return getattr(module, func)(path, seed=seed, temperature=temperature, predicted_masks=predicted_masks)
+    return getattr(module, func)(path, seed=seed, temperature=temperature, predicted_masks=predicted_masks,
+                                 camera_height_m=camera_height_m)
 
 
 @dataclass
@@ -147,7 +150,8 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     masks, so checkpoints run without their arrival STOP (``NavigationPolicy.arrival_stop_m``)."""
     ordered = sorted(episodes, key=lambda e: e.scene)
     pictured = {e.episode_id for e in episodes[:pictures]}
-    load = functools.partial(load_policy, predicted_masks=predicted_masks)
+    load = functools.partial(load_policy, predicted_masks=predicted_masks,
+                             camera_height_m=camera_profile(config.camera).mount_height_m)
     first = load(policy_spec, seeds[0], temperature)
     if stop_margins and (temperature > 0 or not hasattr(first, "decide")):
         raise UserError(f"STOP margins replay only a greedy checkpoint's episodes; {policy_spec} is "
@@ -201,7 +205,8 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
     seed, index, keep_trajectory = task
     w = _WORKER
     if seed not in w["policies"]:
-        w["policies"][seed] = load_policy(w["policy_spec"], seed, w["temperature"], w["predicted_masks"])
+        w["policies"][seed] = load_policy(w["policy_spec"], seed, w["temperature"], w["predicted_masks"],
+                                          camera_profile(w["base"].config.camera).mount_height_m)
     env, base, episode = w["env"], w["base"], w["ordered"][index]
     if hasattr(env, "seg_metrics"):
         env.seg_metrics = type(env.seg_metrics)()

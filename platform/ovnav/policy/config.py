@@ -76,6 +76,14 @@ class PolicyConfig:
     arrival_hfov_deg: float = 42.0
     """Horizontal field of view of the frames the policy sees, which places the arrival STOP's goal pixels: the
     benchmark camera's (``ovon``; on the robot the ZED X image cut to that view, ``[zedx].crop_to = "ovon"``)."""
+    explore_until_seen: bool = False
+    """While the goal has not been seen (no goal-mask pixel with a depth yet, ``ovnav.policy.goal_memory``), a
+    frontier explorer on the depth image and odometry drives (``ovnav.policy.depth_explorer``) instead of the
+    network, which still sees every frame; the network acts from the first sighting on, or once no frontier is
+    left. Acting only, like ``arrival_stop_m``. Not in the paper."""
+    camera_height_m: float = 1.31
+    """Height above the floor of the camera whose frames the policy sees (the ``ovon`` camera's), which places the
+    depth explorer's points: on the robot the ZED X mount's (``ovnav.sim.camera``)."""
     mask_px: int = 224
     """Goal masks enter at mask_px x mask_px and are average-pooled by 2 first."""
     mask_stages: tuple[int, ...] = (32, 64, 128, 256)
@@ -175,6 +183,7 @@ class PolicyConfig:
             (self.arrival_stop_m is None or (math.isfinite(self.arrival_stop_m) and self.arrival_stop_m > 0),
              "arrival_stop_m must be None (off) or a distance > 0 in metres"),
             (0.0 < self.arrival_hfov_deg < 180.0, "arrival_hfov_deg must lie in (0, 180)"),
+            (0.1 <= self.camera_height_m <= 2.5, "camera_height_m must lie in 0.1-2.5 m"),
             (0.0 <= self.dropout < 1.0, "dropout must lie in [0, 1)"),
         ]
         for ok, message in checks:

@@ -12,11 +12,14 @@ needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
 (``ovnav.nav.turns``), as the env does. A policy with the arrival STOP (``PolicyConfig.arrival_stop_m``) needs
 ``depth_m`` and the odometry pose: the navigator remembers where it has seen the goal (``ovnav.policy.goal_memory``)
 and STOPs once the robot is that close to it, whatever the network chose; on a segmenter's masks
-(``predicted_masks``) the rule is off.
+(``predicted_masks``) the rule is off. A policy with the depth explorer (``PolicyConfig.explore_until_seen``) needs
+``depth_m`` and the odometry pose too: until the goal memory holds a point, the explorer's move
+(``ovnav.policy.depth_explorer``) replaces the network's.
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +31,7 @@ from ovnav.errors import UserError
 from ovnav.nav.episode_pose import EpisodePose
 from ovnav.nav.turns import TurnCount
 from ovnav.nav.visits import VisitMemory
+from ovnav.policy.depth_explorer import DepthExplorer
 from ovnav.policy.free_space import free_space_m
 from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.goal_memory import GoalMemory
@@ -59,7 +63,8 @@ class NavigationPolicy:
     """Greedy (``temperature`` 0) or seeded sampled actions of a checkpoint for one environment."""
 
     def __init__(self, path: str | Path, image_weights: str | Path | None = None, temperature: float = 0.0,
-                 seed: int = 0, device: str = "cpu", predicted_masks: bool = False) -> None:
+                 seed: int = 0, device: str = "cpu", predicted_masks: bool = False,
+                 camera_height_m: float | None = None) -> None:
         from ovnav.policy.checkpoint import load_checkpoint
         from ovnav.policy.image_encoder import build_image_encoder
 
@@ -80,6 +85,12 @@ class NavigationPolicy:
         self._turn_count = TurnCount()
         self._episode_pose = EpisodePose()
         self._goal_memory = GoalMemory(self.config.arrival_hfov_deg)
+        self._explorer = None
+        """The depth explorer (``PolicyConfig.explore_until_seen``), for a camera ``camera_height_m`` above the floor
+        (default: the config's ``camera_height_m``)."""
+        if self.config.explore_until_seen:
+            height_m = self.config.camera_height_m if camera_height_m is None else camera_height_m
+            self._explorer = DepthExplorer(self.config.arrival_hfov_deg, height_m)
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (clears the step cache); with ``seed``, its sampled actions are drawn from it,
@@ -89,6 +100,8 @@ class NavigationPolicy:
         self._turn_count.reset()
         self._episode_pose.reset()
         self._goal_memory.reset()
+        if self._explorer is not None:
+            self._explorer.reset()
         if seed is not None:
             self._generator.manual_seed(seed)
 
@@ -111,7 +124,9 @@ class NavigationPolicy:
                                                     self._turn_count.observe(prev_action, bumped))])
         depth = free = None
         arrival = self.arrival_stop_m is not None
-        if (self.config.goal_depth_input or self.config.free_space_input or arrival) and obs.get("depth_m") is None:
+        explore = self._explorer is not None
+        if (self.config.goal_depth_input or self.config.free_space_input or arrival or explore) \
+                and obs.get("depth_m") is None:
             raise UserError("this policy takes the depth image, but the observation has no 'depth_m'; give the "
                             "depth image in metres at the goal mask's size (on the robot: depth = true under [zedx])")
         if self.config.goal_depth_input:
@@ -124,9 +139,15 @@ class NavigationPolicy:
         logits, values = self.runner.act(features, torch.from_numpy(text)[None], prev, mask, goal_depth_m=depth,
                                          free_space_m=free, pose=pose)
         action = choose_action(logits[0], self.temperature, self._generator)
-        if arrival:
-            seen_m = self._goal_memory.observe(obs["depth_m"], obs["goal_mask"], *self._odometry(obs, "arrival STOP"))
-            if seen_m <= self.arrival_stop_m:
+        if arrival or explore:
+            odom = self._odometry(obs, "arrival STOP" if arrival else "explorer")
+            seen_m = self._goal_memory.observe(obs["depth_m"], obs["goal_mask"], *odom)
+            if explore and not math.isfinite(seen_m):
+                self._explorer.observe(obs["depth_m"], *odom, bumped=bool(bumped))
+                explored = self._explorer.action(*odom)
+                if explored is not None:
+                    action = explored
+            if arrival and seen_m <= self.arrival_stop_m:
                 action = 0
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
 
