@@ -77,8 +77,9 @@ def test_shipped_training_episodes_never_use_an_evaluation_dev_or_test_scene():
     test2 = episode_io.load(folder / "test2_unseen.json.gz")
     test3 = episode_io.load(folder / "test3_unseen.json.gz")
     test4 = episode_io.load(folder / "test4_unseen.json.gz")
+    test5 = episode_io.load(folder / "test5_unseen.json.gz")
     for name, scenes in train.items():
-        assert not scenes & (held_out | {e.scene for e in (*dev, *test, *test2, *test3, *test4)}), name
+        assert not scenes & (held_out | {e.scene for e in (*dev, *test, *test2, *test3, *test4, *test5)}), name
     assert [len(train[f"{name}.json.gz"]) for name in ("train", "train_28", "train_60")] == [4, 28, 60]
     assert train["train_28.json.gz"] < train["train_60.json.gz"]
     assert {e.scene for e in dev} == {f"dev/apartment_{seed}" for seed in range(30, 34)}
@@ -91,3 +92,5 @@ def test_shipped_training_episodes_never_use_an_evaluation_dev_or_test_scene():
     assert {e.split for e in test3} == {"val_unseen"} and len(test3) == 80
     assert {e.scene for e in test4} == {f"test4/apartment_{seed}" for seed in range(84, 90)}
     assert {e.split for e in test4} == {"val_unseen"} and len(test4) == 80
+    assert {e.scene for e in test5} == {f"test5/apartment_{seed}" for seed in range(90, 96)}
+    assert {e.split for e in test5} == {"val_unseen"} and len(test5) == 80

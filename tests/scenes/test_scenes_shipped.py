@@ -64,11 +64,12 @@ def test_training_only_apartments_are_generator_output_and_go_by_their_name_unde
 
 
 @pytest.mark.parametrize("folder, seeds", [("dev", range(30, 34)), ("test", range(66, 72)), ("test2", range(72, 78)),
-                                          ("test3", range(78, 84)), ("test4", range(84, 90))])
+                                          ("test3", range(78, 84)), ("test4", range(84, 90)),
+                                          ("test5", range(90, 96))])
 def test_dev_and_test_apartments_are_generator_output_and_go_by_their_name_under_scenes(folder, seeds):
     """'platform scenes generate --seed N --out scenes/dev' for N in 30..33 (model selection only),
     '--out scenes/test' for N in 66..71, '--out scenes/test2' for N in 72..77, '--out scenes/test3' for N in
-    78..83 and '--out scenes/test4' for N in 84..89 (final checks only)."""
+    78..83, '--out scenes/test4' for N in 84..89 and '--out scenes/test5' for N in 90..95 (final checks only)."""
     paths = sorted((SCENES_DIR / folder).glob("*.xml"), key=lambda p: int(p.stem.split("_")[1]))
     assert [p.stem for p in paths] == [f"apartment_{seed}" for seed in seeds]
     scene = generate(seeds[0])
