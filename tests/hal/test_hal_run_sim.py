@@ -202,3 +202,31 @@ def test_a_run_of_the_shipped_policy_says_whether_its_arrival_stop_is_on(segment
     assert main(["run", "--backend", "sim", "--goal", "bed", "--max-steps", "2", "--image-size", "90x160",
                  "--segmenter", segmenter, "--topdown", str(tmp_path / "t.png"), "--quiet", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["arrival_stop"] == arrival
+
+
+def test_the_depth_explorer_is_placed_for_each_robots_camera(tiny_policy_dir, tmp_path, capsys):
+    from dataclasses import asdict
+    from types import SimpleNamespace
+
+    from ovnav.hal.config import ZedXConfig
+    from ovnav.hal.policies import policy_camera
+    from ovnav.hal.replay_robot import ReplayRobot
+    from ovnav.sim.camera import ZEDX
+
+    explorer = tmp_path / "explorer"
+    assert main(["policy", "stop-offset", str(tiny_policy_dir), "--offset", "0", "--explore", "on",
+                 "--out", str(explorer)]) == 0
+    capsys.readouterr()
+    assert main(["run", "--backend", "sim", "--policy", str(explorer), "--camera", "zedx", "--goal", "bed",
+                 "--max-steps", "3", "--image-size", "160x100", "--topdown", str(tmp_path / "t.png"), "--quiet",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["explorer"] == ("on until the goal is seen (depth from a camera "
+                                                               "0.8 m above the floor)")
+    cropped = policy_camera(SimpleNamespace(config=SimpleNamespace(zedx=ZedXConfig(mount_height_m=0.75))))
+    assert (cropped.mount_height_m, cropped.hfov_deg) == (0.75, 42.0)  # the ZED X cut to the ovon view
+    whole = policy_camera(SimpleNamespace(config=SimpleNamespace(zedx=ZedXConfig(crop_to="none"))))
+    assert (whole.mount_height_m, whole.hfov_deg) == (0.8, 105.0)
+    recorded = ReplayRobot.__new__(ReplayRobot)
+    recorded.steps = [SimpleNamespace(messages={T.RUN: {"camera": {"sim_profile": asdict(ZEDX)}}})]
+    assert policy_camera(recorded) == ZEDX
+    assert policy_camera(None) is None

@@ -6,14 +6,17 @@ import json
 import numpy as np
 import pytest
 
+from ovnav.cli import main
 from ovnav.sim.actions import Action
 
 
 @pytest.fixture
 def turner(tmp_path):
-    """A tiny checkpoint that only ever turns left, with the depth explorer on (and no arrival STOP)."""
+    """A tiny checkpoint that only ever turns left, with the depth explorer switched on by ``platform policy
+    stop-offset --explore on`` (and no arrival STOP)."""
     import torch
 
+    from ovnav.hal.policies import takes_depth
     from ovnav.policy.checkpoint import save_checkpoint
     from ovnav.policy.model import build_policy
 
@@ -22,10 +25,17 @@ def turner(tmp_path):
     with torch.no_grad():
         network.actor.weight.zero_()
         network.actor.bias.copy_(torch.tensor([0.0, 0.0, 1.0, 0.0]))
-    path = save_checkpoint(tmp_path / "turner", network)
-    config = json.loads((path / "config.json").read_text())
-    config["explore_until_seen"] = True
-    (path / "config.json").write_text(json.dumps(config))
+    base = save_checkpoint(tmp_path / "base", network)
+    assert not takes_depth(str(base))
+    path = tmp_path / "turner"
+    assert main(["policy", "stop-offset", str(base), "--offset", "0", "--explore", "on", "--out", str(path)]) == 0
+    assert json.loads((path / "config.json").read_text())["explore_until_seen"] is True
+    assert takes_depth(str(path))
+    assert main(["policy", "stop-offset", str(path), "--offset", "0", "--out", str(tmp_path / "kept")]) == 0
+    assert json.loads((tmp_path / "kept" / "config.json").read_text())["explore_until_seen"] is True
+    assert main(["policy", "stop-offset", str(path), "--offset", "0", "--explore", "off", "--out",
+                 str(tmp_path / "off")]) == 0
+    assert json.loads((tmp_path / "off" / "config.json").read_text())["explore_until_seen"] is False
     return path
 
 

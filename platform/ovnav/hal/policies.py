@@ -8,7 +8,7 @@ of 100 steps). Every policy gets the navigation observation of ``ovnav.nav.env``
 returns a ``Decision`` with the action probabilities and value when it has them (recorded in MCAP).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -17,6 +17,8 @@ import numpy as np
 from ovnav.errors import UserError
 from ovnav.paths import DEFAULT_POLICY, resolve_policy_path
 from ovnav.sim.actions import Action
+from ovnav.sim.camera import ZEDX, CameraProfile
+from ovnav.sim.camera import profile as camera_profile
 
 @dataclass(frozen=True)
 class Decision:
@@ -118,12 +120,12 @@ class CheckpointPolicy:
     ``temperature`` 0, else drawing from softmax(logits / temperature))."""
 
     def __init__(self, path: str | Path, temperature: float = 0.0, seed: int = 0, predicted_masks: bool = False,
-                 camera_height_m: float | None = None):
+                 camera: CameraProfile | None = None):
         from ovnav.policy.navigator import NavigationPolicy
 
         self.name = Path(path).name
         self.policy = NavigationPolicy(path, temperature=temperature, seed=seed, predicted_masks=predicted_masks,
-                                       camera_height_m=camera_height_m)
+                                       camera=camera)
         self.config = self.policy.config
         self.text_encoder = self.config.text_encoder
 
@@ -151,24 +153,29 @@ def takes_depth(name: str | None) -> bool:
             or config.explore_until_seen)
 
 
-def camera_height_m(robot) -> float | None:
-    """Height above the floor of the robot's camera: the sim profile's mount, the ZED X's (``[zedx].mount_height_m``),
-    or the recording's; None when the robot does not say (the policy then keeps its config's)."""
+def policy_camera(robot) -> CameraProfile | None:
+    """The camera whose frames the policy gets on ``robot`` (field of view and mount height, which place the arrival
+    STOP's and the depth explorer's points): the sim robot's profile; on the robot the ZED X at
+    ``[zedx].mount_height_m``, its frames cut to ``[zedx].crop_to``'s view (the whole nominal ZED X view with
+    ``none``); a recording's, from its ``/run`` message. None when the robot does not say (the policy then keeps its
+    config's)."""
     profile = getattr(robot, "camera_profile", None)
     if profile is not None:
-        return profile.mount_height_m
-    config = getattr(robot, "config", None)
-    if getattr(config, "zedx", None) is not None:
-        return config.zedx.mount_height_m
-    return getattr(robot, "camera_height_m", None)
+        return profile
+    zedx = getattr(getattr(robot, "config", None), "zedx", None)
+    if zedx is not None:
+        view = ZEDX if zedx.crop_to == "none" else camera_profile(zedx.crop_to)
+        return replace(view, name="zedx", mount_height_m=zedx.mount_height_m)
+    recorded = getattr(robot, "recorded_camera", None)
+    return None if recorded is None else CameraProfile(**recorded)
 
 
 def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.0,
                  predicted_masks: bool = False) -> NavPolicy:
     """``random`` (any backend), ``expert`` or ``shortest-path`` (sim teachers), or a policy directory
     (acting greedily at ``temperature`` 0, else drawing from softmax(logits / temperature), seeded by ``seed``;
-    on a segmenter's masks, ``predicted_masks``, without its arrival STOP; its depth explorer placed for the robot's
-    camera, ``camera_height_m``)."""
+    on a segmenter's masks, ``predicted_masks``, without its arrival STOP; its points placed for the robot's camera,
+    ``policy_camera``)."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY
@@ -177,5 +184,5 @@ def build_policy(name: str | None, robot, seed: int = 0, temperature: float = 0.
     if name in TEACHERS:
         return ExpertPolicy(robot, name, seed)
     return CheckpointPolicy(resolve_policy_path(name), temperature=temperature, seed=seed,
-                            predicted_masks=predicted_masks, camera_height_m=camera_height_m(robot))
+                            predicted_masks=predicted_masks, camera=policy_camera(robot))
 

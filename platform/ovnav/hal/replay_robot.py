@@ -98,10 +98,11 @@ class ReplayRobot(Robot):
         return self.steps[0].messages.get(T.RUN, {}).get("segmenter")
 
     @property
-    def camera_height_m(self) -> float | None:
-        """Mount height of the recorded run's camera (its ``/run`` message's sim profile; None when it has none)."""
+    def recorded_camera(self) -> dict | None:
+        """The sim profile (``CameraProfile`` fields) matching the recorded run's camera, from its ``/run`` message;
+        None when it has none."""
         camera = self.steps[0].messages.get(T.RUN, {}).get("camera") or {}
-        return (camera.get("sim_profile") or {}).get("mount_height_m")
+        return camera.get("sim_profile")
 
     def goals(self) -> list[str]:
         """The recorded goals in order."""

@@ -236,7 +236,7 @@ def summary_text(summary: dict[str, Any]) -> str:
     lines.append(f"actions: {summary['action_counts']}; median policy time {summary['median_inference_ms']} ms")
     if summary["safety_events"]:
         lines.append(f"safety: {', '.join(summary['safety_events'])}")
-    for key in ("arrival_stop", "agreement", "interrupted", "recording", "topdown"):
+    for key in ("arrival_stop", "explorer", "agreement", "interrupted", "recording", "topdown"):
         if key in summary:
             lines.append(f"{key}: {summary[key]}")
     return "\n".join(lines)
@@ -270,6 +270,9 @@ def run(args: argparse.Namespace) -> int:
         in_force = checkpoint.policy.arrival_stop_m
         summary["arrival_stop"] = (f"{in_force:g} m" if in_force is not None
                                    else f"off on the {mask_source(args)} segmenter's masks")
+    height_m = getattr(getattr(checkpoint, "policy", None), "explorer_camera_height_m", None)
+    if height_m is not None:
+        summary["explorer"] = f"on until the goal is seen (depth from a camera {height_m:g} m above the floor)"
     if agreement is not None:
         summary["agreement"] = agreement.report()
     if args.record is not None:

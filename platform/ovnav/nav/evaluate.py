@@ -28,7 +28,7 @@ from ovnav.policy.goal_memory import GoalMemory
 from ovnav.sim.camera import profile as camera_profile
 
 CHECKPOINT_HOOK = "ovnav.policy.checkpoint:load_navigation_policy"
-"""``load_navigation_policy(path, seed, temperature, predicted_masks=..., camera_height_m=...) -> policy`` with
+"""``load_navigation_policy(path, seed, temperature, predicted_masks=..., camera=...) -> policy`` with
 ``reset(seed)`` and ``act(obs, env) -> int``."""
 
 
@@ -59,12 +59,12 @@ class TeacherPolicy:
 
 
 def load_policy(spec: str, seed: int, temperature: float = 0.0, predicted_masks: bool = False,
-                camera_height_m: float | None = None) -> Policy:
+                camera: str | None = None) -> Policy:
     """A teacher name (``expert``, ``shortest-path``, ``random``), a checkpoint path or the name of a
     shipped policy under ``policies/`` (``ovsegdt``); a checkpoint acts greedily at ``temperature`` 0,
     else draws its actions from softmax(logits / temperature) (seeded by ``seed``), on a segmenter's masks
-    (``predicted_masks``) without its arrival STOP, and places its depth explorer's points for a camera
-    ``camera_height_m`` above the floor (default: its config's)."""
+    (``predicted_masks``) without its arrival STOP, and places its arrival STOP's and depth explorer's points for
+    the env's camera profile ``camera`` (default: its config's field of view and camera height)."""
     if spec in TEACHERS:
         return TeacherPolicy(spec, seed)
     try:
@@ -78,7 +78,7 @@ def load_policy(spec: str, seed: int, temperature: float = 0.0, predicted_masks:
         raise UserError(f"evaluating checkpoints needs {module_name} ({err}); it is not installed in this "
                         "checkout yet") from err
     return getattr(module, func)(path, seed=seed, temperature=temperature, predicted_masks=predicted_masks,
-                                 camera_height_m=camera_height_m)
+                                 camera=None if camera is None else camera_profile(camera))
 
 
 @dataclass
@@ -150,8 +150,7 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
     masks, so checkpoints run without their arrival STOP (``NavigationPolicy.arrival_stop_m``)."""
     ordered = sorted(episodes, key=lambda e: e.scene)
     pictured = {e.episode_id for e in episodes[:pictures]}
-    load = functools.partial(load_policy, predicted_masks=predicted_masks,
-                             camera_height_m=camera_profile(config.camera).mount_height_m)
+    load = functools.partial(load_policy, predicted_masks=predicted_masks, camera=config.camera)
     first = load(policy_spec, seeds[0], temperature)
     if stop_margins and (temperature > 0 or not hasattr(first, "decide")):
         raise UserError(f"STOP margins replay only a greedy checkpoint's episodes; {policy_spec} is "
@@ -206,7 +205,7 @@ def _worker_episode(task: tuple[int, int, bool]) -> tuple[EpisodeResult, dict | 
     w = _WORKER
     if seed not in w["policies"]:
         w["policies"][seed] = load_policy(w["policy_spec"], seed, w["temperature"], w["predicted_masks"],
-                                          camera_profile(w["base"].config.camera).mount_height_m)
+                                          w["base"].config.camera)
     env, base, episode = w["env"], w["base"], w["ordered"][index]
     if hasattr(env, "seg_metrics"):
         env.seg_metrics = type(env.seg_metrics)()

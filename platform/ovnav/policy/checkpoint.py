@@ -155,12 +155,12 @@ def load_checkpoint(path: str | Path, device: torch.device | str = "cpu") -> Che
 
 def load_navigation_policy(path: str | Path, seed: int = 0, temperature: float = 0.0,
                            image_weights: str | Path | None = None, predicted_masks: bool = False,
-                           camera_height_m: float | None = None):
+                           camera=None):
     """The evaluator's hook (``ovnav.nav.evaluate.CHECKPOINT_HOOK``): a ``NavigationPolicy`` with
     ``reset(seed)`` and ``act(obs, env) -> int``; greedy at ``temperature`` 0, else sampled (seeded by ``seed``);
-    ``predicted_masks``: the goal masks come from a segmenter (the arrival STOP is then off); ``camera_height_m``:
-    the env camera's mount, which places the depth explorer's points."""
+    ``predicted_masks``: the goal masks come from a segmenter (the arrival STOP is then off); ``camera``: the env's
+    ``CameraProfile``, which places the arrival STOP's and the depth explorer's points."""
     from ovnav.policy.navigator import NavigationPolicy
 
     return NavigationPolicy(path, image_weights=image_weights, temperature=temperature, seed=seed,
-                            predicted_masks=predicted_masks, camera_height_m=camera_height_m)
+                            predicted_masks=predicted_masks, camera=camera)

@@ -49,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     average.add_argument("--out", required=True, help="policy directory to write")
     average.add_argument("--json", action="store_true", help="print JSON")
     stop = sub.add_parser("stop-offset", help="a copy of a checkpoint with its STOP logit raised by a fixed offset "
-                                              "(choose it with 'platform eval --stop-margins')")
+                                              "(choose it with 'platform eval --stop-margins'), its arrival STOP "
+                                              "and its depth explorer set")
     stop.add_argument("checkpoint", help="policy checkpoint directory")
     stop.add_argument("--offset", type=float, required=True,
                       help="added to the actor's STOP logit (replaces the checkpoint's own offset; 0 removes it)")
@@ -57,6 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="the arrival STOP: STOP within M metres of where the goal was seen (PolicyConfig."
                            "arrival_stop_m; choose it with 'platform stop-sweep --arrival-stops'); none turns it "
                            "off; default: the checkpoint's own")
+    stop.add_argument("--explore", choices=("on", "off"), default=None,
+                      help="the depth explorer: frontier exploration on depth and odometry until the goal is first "
+                           "seen (PolicyConfig.explore_until_seen); default: the checkpoint's own")
     stop.add_argument("--out", required=True, help="policy directory to write")
     stop.add_argument("--json", action="store_true", help="print JSON")
 
@@ -181,17 +185,22 @@ def _stop_offset(args: argparse.Namespace) -> int:
 
     source = load_checkpoint(args.checkpoint)
     arrival = getattr(args, "arrival_stop_m", source.config.arrival_stop_m)  # left out: the checkpoint's own
-    model = with_stop_logit_offset(source.model, args.offset, arrival)  # validated through the config
+    explore = source.config.explore_until_seen if args.explore is None else args.explore == "on"
+    model = with_stop_logit_offset(source.model, args.offset, arrival, explore)  # validated through the config
     kept = {k: v for k, v in source.metadata.items() if k not in GENERATED_METADATA}
     history = [*kept.pop("stop_logit_offsets", []), {"offset": args.offset, "from": str(source.path),
                                                       "previous": source.config.stop_logit_offset,
                                                       "arrival_stop_m": arrival,
                                                       "previous_arrival_stop_m": source.config.arrival_stop_m,
+                                                      "explore_until_seen": explore,
+                                                      "previous_explore_until_seen": source.config.explore_until_seen,
                                                       "commit": source.metadata.get("commit")}]
     path = save_checkpoint(args.out, model, **kept, stop_logit_offsets=history)
-    rule = "" if arrival is None else f" and the arrival STOP at {arrival:g} m"
-    emit({"checkpoint": path, "stop_logit_offset": args.offset, "arrival_stop_m": arrival}, args.json,
-         f"wrote {path}: the weights of {source.path} with STOP's logit raised by {args.offset:g}{rule}")
+    rule = "" if arrival is None else f", the arrival STOP at {arrival:g} m"
+    explorer = ", the depth explorer on" if explore else ""
+    emit({"checkpoint": path, "stop_logit_offset": args.offset, "arrival_stop_m": arrival,
+          "explore_until_seen": explore}, args.json,
+         f"wrote {path}: the weights of {source.path} with STOP's logit raised by {args.offset:g}{rule}{explorer}")
     return 0
 
 

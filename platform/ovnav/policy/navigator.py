@@ -36,6 +36,7 @@ from ovnav.policy.free_space import free_space_m
 from ovnav.policy.goal_depth import goal_depth_m
 from ovnav.policy.goal_memory import GoalMemory
 from ovnav.policy.inference import PolicyRunner
+from ovnav.sim.camera import CameraProfile
 
 ODOMETRY_KEYS = ("odom.x_m", "odom.y_m", "odom.yaw_rad")
 """The pose a policy with the visit or the pose input reads (``ovnav.hal.contract.ODOMETRY_FEATURES``)."""
@@ -64,7 +65,7 @@ class NavigationPolicy:
 
     def __init__(self, path: str | Path, image_weights: str | Path | None = None, temperature: float = 0.0,
                  seed: int = 0, device: str = "cpu", predicted_masks: bool = False,
-                 camera_height_m: float | None = None) -> None:
+                 camera: CameraProfile | None = None) -> None:
         from ovnav.policy.checkpoint import load_checkpoint
         from ovnav.policy.image_encoder import build_image_encoder
 
@@ -84,13 +85,24 @@ class NavigationPolicy:
         self._visit_memory = VisitMemory()
         self._turn_count = TurnCount()
         self._episode_pose = EpisodePose()
-        self._goal_memory = GoalMemory(self.config.arrival_hfov_deg)
+        if camera is not None and camera.pitch_deg != 0 and (self.arrival_stop_m is not None
+                                                             or self.config.explore_until_seen):
+            raise UserError(f"camera {camera.name!r} is pitched {camera.pitch_deg:g} deg, but the arrival STOP and the "
+                            "depth explorer place depth pixels for a level camera; use a level camera profile")
+        hfov_deg = self.config.arrival_hfov_deg if camera is None else camera.hfov_deg
+        self._goal_memory = GoalMemory(hfov_deg)
         self._explorer = None
-        """The depth explorer (``PolicyConfig.explore_until_seen``), for a camera ``camera_height_m`` above the floor
-        (default: the config's ``camera_height_m``)."""
+        """The depth explorer (``PolicyConfig.explore_until_seen``). Goal and map points are placed for ``camera``,
+        the one whose frames the policy gets (its field of view and mount height), or by default for the config's
+        ``arrival_hfov_deg`` and ``camera_height_m``."""
         if self.config.explore_until_seen:
-            height_m = self.config.camera_height_m if camera_height_m is None else camera_height_m
-            self._explorer = DepthExplorer(self.config.arrival_hfov_deg, height_m)
+            height_m = self.config.camera_height_m if camera is None else camera.mount_height_m
+            self._explorer = DepthExplorer(hfov_deg, height_m)
+
+    @property
+    def explorer_camera_height_m(self) -> float | None:
+        """The camera height the depth explorer places its points for; None when the explorer is off."""
+        return None if self._explorer is None else self._explorer.camera_height_m
 
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode (clears the step cache); with ``seed``, its sampled actions are drawn from it,
