@@ -85,6 +85,10 @@ def test_with_no_frontier_left_the_explorer_hands_back():
         explorer.grid[explorer.cell(x10 / 10 + 0.05, 3.05)] = BLOCKED  # the corridor's end closed
     assert explorer.action(0.0, 0.0, math.pi / 2) is None
     assert DepthExplorer(HFOV_DEG, CAMERA_M).action(0.0, 0.0, 0.0) is None  # nothing observed yet
+    for x_m in (-0.05, 0.05, 0.15):
+        explorer.grid[explorer.cell(x_m, 3.05)] = UNKNOWN  # a gap in the end wall
+    assert explorer.action(0.0, 0.0, math.pi / 2) is not None
+    assert explorer.action(20.0, 0.0, math.pi / 2) is None  # off the map: 30 m square about the first pose
 
 
 def test_bad_camera_geometry_and_depth_shapes_are_refused():

@@ -16,8 +16,9 @@ and within ``RANGE_M`` block their cell; each image column is a ray whose cells 
 farthest point it sees, at most ``RANGE_M``) become free. Blocked cells stay blocked, except under the robot, whose
 own disc is free; a blocked forward move (``bumped``) blocks the cells ahead and is not tried again from there.
 
-Plan: cells at least ``CLEARANCE_M`` from every blocked cell are drivable; a frontier is a drivable cell with an
-unknown 4-neighbour, in a connected group of at least ``MIN_FRONTIER_CELLS``. The target is the frontier cell
+Plan: free cells not next to a blocked one are drivable, and paths over cells nearer than ``CLEARANCE_M`` to a
+blocked one cost more (``ovnav.nav.geodesic.clearance_cost``); a frontier is a drivable cell with an unknown
+4-neighbour, in a connected group of at least ``MIN_FRONTIER_CELLS``. The target is the frontier cell
 nearest by path length (at least ``MIN_TARGET_M`` away), kept until it stops being a frontier or is reached. Of
 the twelve headings (30 deg turns) whose forward move stays on drivable cells, the one whose move ends nearest the
 target by path length wins (a turn counts ``TURN_COST_M``): forward when it is the current heading, else a turn
@@ -154,8 +155,12 @@ class DepthExplorer:
             self.grid[row, col] = FREE
 
     def action(self, x_m: float, y_m: float, yaw_rad: float) -> int | None:
-        """The next move towards the frontier target from the pose, or None when no frontier is reachable."""
+        """The next move towards the frontier target from the pose, or None when no frontier is reachable (or the
+        robot has left the map, ``GRID_CELLS`` cells square about the first pose)."""
         if self.origin_m is None:
+            return None
+        row, col = self.cell(x_m, y_m)
+        if not (0 <= row < GRID_CELLS and 0 <= col < GRID_CELLS):
             return None
         known = np.nonzero(self.grid != UNKNOWN)
         r0, c0 = max(0, known[0].min() - 2), max(0, known[1].min() - 2)
@@ -163,7 +168,6 @@ class DepthExplorer:
         window = self.grid[r0:r1, c0:c1]
         open_cells = window != BLOCKED
         drivable = (window == FREE) & (ndimage.distance_transform_edt(open_cells) * CELL_M > CELL_M)
-        row, col = self.cell(x_m, y_m)
         here = (row - r0, col - c0)
         drivable[here] = True
         unknown_next = ndimage.binary_dilation(window == UNKNOWN, structure=ndimage.generate_binary_structure(2, 1))
