@@ -85,3 +85,10 @@ def test_the_explorer_drives_until_the_goal_is_seen_then_the_network_acts(two_ro
     ys = oy + (rows - explorer.grid.shape[0] // 2 + 0.5) * CELL_M
     truly_free = [grid.free[grid.world_to_cell(x, y)] for x, y in zip(xs, ys)]
     assert np.mean(truly_free) >= 0.99
+
+
+def test_stop_margins_are_refused_while_the_explorer_overrides_the_networks_stops(two_rooms_episodes, turner, capsys):
+    path, _ = two_rooms_episodes
+    assert main(["eval", "--policy", str(turner), "--episodes", str(path), "--n", "1", "--max-steps", "5",
+                 "--stop-margins", "--pictures", "0", "--quiet"]) == 2
+    assert "--explore off" in capsys.readouterr().err

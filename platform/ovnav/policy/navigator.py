@@ -119,8 +119,8 @@ class NavigationPolicy:
 
     def decide(self, obs: dict[str, Any]) -> tuple[int, np.ndarray, float]:
         """One step: (action index, the policy's action probabilities (A,) at temperature 1, value estimate); the
-        action is STOP (0) whenever the arrival STOP fires (``arrival_stop_m``), the probabilities stay the
-        network's."""
+        action is the depth explorer's while it drives (``PolicyConfig.explore_until_seen``) and STOP (0) whenever
+        the arrival STOP fires (``arrival_stop_m``); the probabilities stay the network's."""
         text = np.asarray(obs["goal_embedding"], dtype=np.float32)
         if text.shape != (self.config.text_dim,):
             raise UserError(f"goal_embedding has shape {text.shape}, but this policy was trained with the "
