@@ -152,7 +152,7 @@ class NavigationPolicy:
                                          free_space_m=free, pose=pose)
         action = choose_action(logits[0], self.temperature, self._generator)
         if arrival or explore:
-            odom = self._odometry(obs, "arrival STOP" if arrival else "explorer")
+            odom = self._odometry(obs, "arrival STOP" if arrival else "depth explorer")
             seen_m = self._goal_memory.observe(obs["depth_m"], obs["goal_mask"], *odom)
             if explore and not math.isfinite(seen_m):
                 self._explorer.observe(obs["depth_m"], *odom, bumped=bool(bumped))
