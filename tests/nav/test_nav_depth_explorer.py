@@ -92,3 +92,31 @@ def test_stop_margins_are_refused_while_the_explorer_overrides_the_networks_stop
     assert main(["eval", "--policy", str(turner), "--episodes", str(path), "--n", "1", "--max-steps", "5",
                  "--stop-margins", "--pictures", "0", "--quiet"]) == 2
     assert "--explore off" in capsys.readouterr().err
+
+
+def test_with_the_approach_a_network_that_only_turns_reaches_the_vase(two_rooms_episodes, turner, tmp_path):
+    from ovnav.nav.env import EnvConfig, ObjectNavEnv
+    from ovnav.policy.navigator import NavigationPolicy
+
+    path, episodes = two_rooms_episodes
+    results = {}
+    for approach in ("off", "on"):
+        checkpoint = tmp_path / f"approach_{approach}"
+        assert main(["policy", "stop-offset", str(turner), "--offset", "0", "--approach", approach,
+                     "--arrival-stop-m", "1", "--out", str(checkpoint)]) == 0
+        policy = NavigationPolicy(checkpoint)
+        assert policy.approach_seen_goal == (approach == "on")
+        assert not NavigationPolicy(checkpoint, predicted_masks=True).approach_seen_goal  # off on a segmenter's masks
+        env = ObjectNavEnv(EnvConfig(episodes=str(path), image_size_px=(90, 160), max_steps=200))
+        try:
+            obs, info = env.reset(seed=0, options={"episode_id": episodes[0].episode_id})
+            policy.reset(0)
+            done = False
+            while not done:
+                obs, _, terminated, truncated, info = env.step(policy.act(obs))
+                done = terminated or truncated
+        finally:
+            env.close()
+        results[approach] = bool(info["success"])
+    # the explorer finds the vase either way; only the approach drives to it, and the arrival STOP ends it there
+    assert results == {"off": False, "on": True}

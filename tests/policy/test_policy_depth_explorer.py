@@ -98,3 +98,16 @@ def test_bad_camera_geometry_and_depth_shapes_are_refused():
         DepthExplorer(HFOV_DEG, 3.0)
     with pytest.raises(UserError, match=r"\(H, W\) depth"):
         DepthExplorer(HFOV_DEG, CAMERA_M).observe(np.ones((2, 3, 4)), 0.0, 0.0, 0.0)
+
+
+def test_the_approach_heads_for_where_the_goal_was_seen_and_stops_heading_there_once_near():
+    explorer = DepthExplorer(HFOV_DEG, CAMERA_M)
+    corridor(explorer, 3.0)
+    goal_xy = np.array([[0.0, 2.5], [0.1, 2.55]])  # seen at the corridor's far end
+    assert explorer.action(0.0, 0.0, math.pi / 2) == Action.MOVE_FORWARD
+    assert explorer.approach(goal_xy, 0.0, 0.0, math.pi / 2) == Action.MOVE_FORWARD
+    assert explorer.approach(goal_xy, 0.0, 0.0, 0.0) == Action.TURN_LEFT
+    assert explorer.approach(goal_xy, 0.0, 0.0, math.pi) == Action.TURN_RIGHT
+    assert explorer.approach(goal_xy, 0.0, 2.0, math.pi / 2) is None  # within 0.8 m already: nothing lower
+    assert explorer.approach(np.zeros((0, 2)), 0.0, 0.0, math.pi / 2) is None
+    assert explorer.approach(np.array([[9.0, 9.0]]), 0.0, 0.0, math.pi / 2) is None  # not on the known map

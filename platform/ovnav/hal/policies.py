@@ -150,7 +150,7 @@ def takes_depth(name: str | None) -> bool:
 
     config = read_config(resolve_policy_path(name))
     return (config.goal_depth_input or config.free_space_input or config.arrival_stop_m is not None
-            or config.explore_until_seen)
+            or config.explore_until_seen or config.approach_seen_goal)
 
 
 def policy_camera(robot) -> CameraProfile | None:

@@ -156,10 +156,12 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
         raise UserError(f"STOP margins replay only a greedy checkpoint's episodes; {policy_spec} is "
                         f"{'sampled' if temperature > 0 else 'a teacher'} (drop --sample/--temperature, or "
                         "give a checkpoint)")
-    if stop_margins and getattr(getattr(first, "config", None), "explore_until_seen", False):
-        raise UserError(f"STOP margins replay the network's own STOPs, but {policy_spec}'s depth explorer drives until "
-                        "the goal is seen, so a raised STOP would not end those steps; sweep a copy without it "
-                        "(platform policy stop-offset CKPT --offset 0 --explore off --out DIR)")
+    acting_config = getattr(first, "config", None)
+    if stop_margins and (getattr(acting_config, "explore_until_seen", False)
+                         or getattr(acting_config, "approach_seen_goal", False)):
+        raise UserError(f"STOP margins replay the network's own STOPs, but {policy_spec}'s depth explorer drives "
+                        "instead of it, so a raised STOP would not end those steps; sweep a copy without it "
+                        "(platform policy stop-offset CKPT --offset 0 --explore off --approach off --out DIR)")
     trained_with = getattr(getattr(first, "config", None), "text_encoder", None)
     if trained_with and trained_with != config.text_encoder:
         config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects

@@ -61,6 +61,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     stop.add_argument("--explore", choices=("on", "off"), default=None,
                       help="the depth explorer: frontier exploration on depth and odometry until the goal is first "
                            "seen (PolicyConfig.explore_until_seen); default: the checkpoint's own")
+    stop.add_argument("--approach", choices=("on", "off"), default=None,
+                      help="once the goal is seen, drive to where it was seen on the depth explorer's map instead of "
+                           "the network (PolicyConfig.approach_seen_goal; off on predicted masks); default: the "
+                           "checkpoint's own")
     stop.add_argument("--out", required=True, help="policy directory to write")
     stop.add_argument("--json", action="store_true", help="print JSON")
 
@@ -186,7 +190,8 @@ def _stop_offset(args: argparse.Namespace) -> int:
     source = load_checkpoint(args.checkpoint)
     arrival = getattr(args, "arrival_stop_m", source.config.arrival_stop_m)  # left out: the checkpoint's own
     explore = source.config.explore_until_seen if args.explore is None else args.explore == "on"
-    model = with_stop_logit_offset(source.model, args.offset, arrival, explore)  # validated through the config
+    approach = source.config.approach_seen_goal if args.approach is None else args.approach == "on"
+    model = with_stop_logit_offset(source.model, args.offset, arrival, explore, approach)  # validated via the config
     kept = {k: v for k, v in source.metadata.items() if k not in GENERATED_METADATA}
     history = [*kept.pop("stop_logit_offsets", []), {"offset": args.offset, "from": str(source.path),
                                                       "previous": source.config.stop_logit_offset,
@@ -194,12 +199,13 @@ def _stop_offset(args: argparse.Namespace) -> int:
                                                       "previous_arrival_stop_m": source.config.arrival_stop_m,
                                                       "explore_until_seen": explore,
                                                       "previous_explore_until_seen": source.config.explore_until_seen,
+                                                      "approach_seen_goal": approach,
                                                       "commit": source.metadata.get("commit")}]
     path = save_checkpoint(args.out, model, **kept, stop_logit_offsets=history)
     rule = "" if arrival is None else f", the arrival STOP at {arrival:g} m"
-    explorer = ", the depth explorer on" if explore else ""
+    explorer = (", the depth explorer on" if explore else "") + (", the approach on" if approach else "")
     emit({"checkpoint": path, "stop_logit_offset": args.offset, "arrival_stop_m": arrival,
-          "explore_until_seen": explore}, args.json,
+          "explore_until_seen": explore, "approach_seen_goal": approach}, args.json,
          f"wrote {path}: the weights of {source.path} with STOP's logit raised by {args.offset:g}{rule}{explorer}")
     return 0
 

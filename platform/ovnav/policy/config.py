@@ -81,6 +81,11 @@ class PolicyConfig:
     frontier explorer on the depth image and odometry drives (``ovnav.policy.depth_explorer``) instead of the
     network, which still sees every frame; the network acts from the first sighting on, or once no frontier is
     left. Acting only, like ``arrival_stop_m``. Not in the paper."""
+    approach_seen_goal: bool = False
+    """Once the goal has been seen, the depth explorer's map drives the robot towards the drivable cells within 0.8 m
+    of where it was seen (``DepthExplorer.approach``) instead of the network, unless the network STOPs; the arrival
+    STOP ends the episode. Off on a segmenter's masks, where it drives to false positives. Acting only; not in the
+    paper."""
     camera_height_m: float = 1.31
     """Height above the floor of the camera whose frames the policy sees (the ``ovon`` camera's), which places the
     depth explorer's points: on the robot the ZED X mount's (``ovnav.sim.camera``)."""

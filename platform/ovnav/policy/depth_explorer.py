@@ -26,6 +26,7 @@ the short way towards it. With no frontier left, ``action`` returns None and the
 """
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -59,6 +60,9 @@ MOVE_CHECK_M = (FORWARD_STEP_M / 2, FORWARD_STEP_M)
 """A heading is open when the cells this far along it are drivable."""
 TURN_COST_M = 0.05
 """Path length one turn is worth when choosing a heading: ties go to fewer turns."""
+APPROACH_M = 0.8
+"""``approach`` heads for the drivable cells this close to where the goal was seen (viewpoints lie within about 1 m
+of the object)."""
 
 UNKNOWN, FREE, BLOCKED = 0, 1, 2
 
@@ -157,6 +161,56 @@ class DepthExplorer:
     def action(self, x_m: float, y_m: float, yaw_rad: float) -> int | None:
         """The next move towards the frontier target from the pose, or None when no frontier is reachable (or the
         robot has left the map, ``GRID_CELLS`` cells square about the first pose)."""
+        area = self._plan_area(x_m, y_m)
+        if area is None:
+            return None
+        four = ndimage.generate_binary_structure(2, 1)
+        frontier = area.drivable & ndimage.binary_dilation(area.window == UNKNOWN, structure=four)
+        groups, n = ndimage.label(frontier, structure=np.ones((3, 3), bool))
+        if n:
+            sizes = np.bincount(groups.ravel())
+            frontier &= sizes[groups] >= MIN_FRONTIER_CELLS
+        distance_m = area.graph.distance_field([area.here])
+        r0, c0 = area.corner
+        target = None if self.target is None else (self.target[0] - r0, self.target[1] - c0)
+        keep = (target is not None and 0 <= target[0] < frontier.shape[0] and 0 <= target[1] < frontier.shape[1]
+                and frontier[target] and np.isfinite(distance_m[target]) and distance_m[target] > TARGET_REACHED_M)
+        if not keep:
+            candidates = np.where(frontier & (distance_m >= MIN_TARGET_M), distance_m, np.inf)
+            if not np.isfinite(candidates.min()):
+                self.target = None
+                return None
+            target = tuple(int(v) for v in np.unravel_index(np.argmin(candidates), candidates.shape))
+            self.target = (target[0] + r0, target[1] + c0)
+        move = self._move_down(area, area.graph.distance_field([target]), x_m, y_m, yaw_rad)
+        if move is None:
+            self.target = None
+        return move
+
+    def approach(self, goal_xy_m: np.ndarray, x_m: float, y_m: float, yaw_rad: float) -> int | None:
+        """The next move towards the drivable cells within ``APPROACH_M`` of any of the points (N, 2) x, y (where the
+        goal was seen, ``GoalMemory.points_m``), or None when none is reachable or the robot is already there."""
+        area = self._plan_area(x_m, y_m)
+        if area is None or not len(goal_xy_m):
+            return None
+        r0, c0 = area.corner
+        ox, oy = self.origin_m
+        rows = np.floor((goal_xy_m[:, 1] - oy) / CELL_M).astype(np.int64) + GRID_CELLS // 2 - r0
+        cols = np.floor((goal_xy_m[:, 0] - ox) / CELL_M).astype(np.int64) + GRID_CELLS // 2 - c0
+        inside = (rows >= 0) & (rows < area.window.shape[0]) & (cols >= 0) & (cols < area.window.shape[1])
+        goal = np.zeros(area.window.shape, bool)
+        goal[rows[inside], cols[inside]] = True
+        if not goal.any():
+            return None
+        near = (ndimage.distance_transform_edt(~goal) * CELL_M <= APPROACH_M) & area.drivable
+        targets = list(zip(*np.nonzero(near)))
+        if not targets:
+            return None
+        return self._move_down(area, area.graph.distance_field(targets), x_m, y_m, yaw_rad)
+
+    def _plan_area(self, x_m: float, y_m: float) -> "_PlanArea | None":
+        """The known part of the map around the robot, with its drivable cells and their graph; None before the first
+        frame or off the map."""
         if self.origin_m is None:
             return None
         row, col = self.cell(x_m, y_m)
@@ -170,25 +224,14 @@ class DepthExplorer:
         drivable = (window == FREE) & (ndimage.distance_transform_edt(open_cells) * CELL_M > CELL_M)
         here = (row - r0, col - c0)
         drivable[here] = True
-        unknown_next = ndimage.binary_dilation(window == UNKNOWN, structure=ndimage.generate_binary_structure(2, 1))
-        frontier = drivable & unknown_next
-        groups, n = ndimage.label(frontier, structure=np.ones((3, 3), bool))
-        if n:
-            sizes = np.bincount(groups.ravel())
-            frontier &= sizes[groups] >= MIN_FRONTIER_CELLS
         graph = GridGraph(drivable, CELL_M, clearance_cost(open_cells, CELL_M, CELL_M, CLEARANCE_M))
-        distance_m = graph.distance_field([here])
-        target = None if self.target is None else (self.target[0] - r0, self.target[1] - c0)
-        keep = (target is not None and 0 <= target[0] < frontier.shape[0] and 0 <= target[1] < frontier.shape[1]
-                and frontier[target] and np.isfinite(distance_m[target]) and distance_m[target] > TARGET_REACHED_M)
-        if not keep:
-            candidates = np.where(frontier & (distance_m >= MIN_TARGET_M), distance_m, np.inf)
-            if not np.isfinite(candidates.min()):
-                self.target = None
-                return None
-            target = tuple(int(v) for v in np.unravel_index(np.argmin(candidates), candidates.shape))
-            self.target = (target[0] + r0, target[1] + c0)
-        to_target_m = graph.distance_field([target])
+        return _PlanArea((r0, c0), window, drivable, here, graph)
+
+    def _move_down(self, area: "_PlanArea", field_m: np.ndarray, x_m: float, y_m: float, yaw_rad: float) -> int | None:
+        """Of the twelve headings whose forward move stays on drivable cells (and was not blocked from here), the one
+        whose move ends lowest on ``field_m`` (path metres, a turn costing ``TURN_COST_M``): forward when it is the
+        current heading, else a turn the short way towards it; None when no move goes down."""
+        r0, c0 = area.corner
         best_value, best_turns, best_end_m = math.inf, None, math.inf
         for turns in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
             heading = yaw_rad + math.radians(turns * TURN_STEP_DEG)
@@ -196,14 +239,27 @@ class DepthExplorer:
                 continue
             ends = [self.cell(x_m + d * math.cos(heading), y_m + d * math.sin(heading)) for d in MOVE_CHECK_M]
             ends = [(r - r0, c - c0) for r, c in ends]
-            if not all(0 <= r < drivable.shape[0] and 0 <= c < drivable.shape[1] and drivable[r, c] for r, c in ends):
+            if not all(0 <= r < area.drivable.shape[0] and 0 <= c < area.drivable.shape[1] and area.drivable[r, c]
+                       for r, c in ends):
                 continue
-            end_m = float(to_target_m[ends[-1]])
+            end_m = float(field_m[ends[-1]])
             if end_m + TURN_COST_M * abs(turns) < best_value:
                 best_value, best_turns, best_end_m = end_m + TURN_COST_M * abs(turns), turns, end_m
-        if best_turns is None or not best_end_m < float(to_target_m[here]):
-            self.target = None
+        if best_turns is None or not best_end_m < float(field_m[area.here]):
             return None
         if best_turns == 0:
             return int(Action.MOVE_FORWARD)
         return int(Action.TURN_LEFT if best_turns > 0 else Action.TURN_RIGHT)
+
+
+@dataclass(frozen=True)
+class _PlanArea:
+    corner: tuple[int, int]
+    """(row, col) of the window's first cell in the map."""
+    window: np.ndarray
+    """(h, w) uint8 view of the map's known part, with a 2-cell margin."""
+    drivable: np.ndarray
+    """(h, w) bool: free cells not next to a blocked one, and the robot's own."""
+    here: tuple[int, int]
+    """The robot's cell in the window."""
+    graph: GridGraph

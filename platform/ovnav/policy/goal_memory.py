@@ -54,6 +54,11 @@ class GoalMemory:
             self.cells = np.unique(np.concatenate([self.cells, np.round(points / CELL_M).astype(np.int64)]), axis=0)
         return self.nearest_m(x_m, y_m)
 
+    @property
+    def points_m(self) -> np.ndarray:
+        """(N, 2) float: the remembered points (x, y metres, on the ``CELL_M`` grid)."""
+        return self.cells * CELL_M
+
     def nearest_m(self, x_m: float, y_m: float) -> float:
         """Horizontal distance from (x_m, y_m) to the nearest remembered goal point (inf when there is none)."""
         if not len(self.cells):

@@ -415,13 +415,14 @@ def parameter_counts(cfg: PolicyConfig | str) -> dict:
 
 
 def with_stop_logit_offset(model: OVSegDT, offset: float, arrival_stop_m: float | None = None,
-                           explore_until_seen: bool | None = None) -> OVSegDT:
+                           explore_until_seen: bool | None = None, approach_seen_goal: bool | None = None) -> OVSegDT:
     """A copy of ``model`` with the same weights whose STOP logit is ``offset`` above the actor's
     (``PolicyConfig.stop_logit_offset`` set to ``offset``, replacing the model's own), whose arrival STOP is
-    ``arrival_stop_m`` (``PolicyConfig.arrival_stop_m``; None: off) and whose depth explorer is on or off
-    (``PolicyConfig.explore_until_seen``; None: the model's own)."""
+    ``arrival_stop_m`` (``PolicyConfig.arrival_stop_m``; None: off) and whose depth explorer and approach are on or
+    off (``PolicyConfig.explore_until_seen``, ``approach_seen_goal``; None: the model's own)."""
     explore = model.cfg.explore_until_seen if explore_until_seen is None else bool(explore_until_seen)
+    approach = model.cfg.approach_seen_goal if approach_seen_goal is None else bool(approach_seen_goal)
     out = OVSegDT(replace(model.cfg, stop_logit_offset=float(offset), arrival_stop_m=arrival_stop_m,
-                          explore_until_seen=explore))
+                          explore_until_seen=explore, approach_seen_goal=approach))
     out.load_state_dict(model.state_dict())
     return out.to(model.fusion.weight.device).train(model.training)

@@ -14,7 +14,8 @@ needs nothing more: the navigator counts it from ``prev_action`` and ``bumped``
 and STOPs once the robot is that close to it, whatever the network chose; on a segmenter's masks
 (``predicted_masks``) the rule is off. A policy with the depth explorer (``PolicyConfig.explore_until_seen``) needs
 ``depth_m`` and the odometry pose too: until the goal memory holds a point, the explorer's move
-(``ovnav.policy.depth_explorer``) replaces the network's.
+(``ovnav.policy.depth_explorer``) replaces the network's, and with ``PolicyConfig.approach_seen_goal`` its approach
+to the points where the goal was seen does after that (unless the network STOPs).
 The frame goes through the frozen image encoder, the mask is squashed to ``mask_px`` by
 ``squash_mask`` and the step runs on the window cache (``PolicyRunner``).
 """
@@ -85,8 +86,10 @@ class NavigationPolicy:
         self._visit_memory = VisitMemory()
         self._turn_count = TurnCount()
         self._episode_pose = EpisodePose()
-        if camera is not None and camera.pitch_deg != 0 and (self.arrival_stop_m is not None
-                                                             or self.config.explore_until_seen):
+        self.approach_seen_goal = self.config.approach_seen_goal and not predicted_masks
+        """The approach in force (``PolicyConfig.approach_seen_goal``): off on a segmenter's masks."""
+        mapping = self.config.explore_until_seen or self.approach_seen_goal
+        if camera is not None and camera.pitch_deg != 0 and (self.arrival_stop_m is not None or mapping):
             raise UserError(f"camera {camera.name!r} is pitched {camera.pitch_deg:g} deg, but the arrival STOP and the "
                             "depth explorer place depth pixels for a level camera; use a level camera profile")
         hfov_deg = self.config.arrival_hfov_deg if camera is None else camera.hfov_deg
@@ -95,7 +98,7 @@ class NavigationPolicy:
         """The depth explorer (``PolicyConfig.explore_until_seen``). Goal and map points are placed for ``camera``,
         the one whose frames the policy gets (its field of view and mount height), or by default for the config's
         ``arrival_hfov_deg`` and ``camera_height_m``."""
-        if self.config.explore_until_seen:
+        if mapping:
             height_m = self.config.camera_height_m if camera is None else camera.mount_height_m
             self._explorer = DepthExplorer(hfov_deg, height_m)
 
@@ -119,8 +122,8 @@ class NavigationPolicy:
 
     def decide(self, obs: dict[str, Any]) -> tuple[int, np.ndarray, float]:
         """One step: (action index, the policy's action probabilities (A,) at temperature 1, value estimate); the
-        action is the depth explorer's while it drives (``PolicyConfig.explore_until_seen``) and STOP (0) whenever
-        the arrival STOP fires (``arrival_stop_m``); the probabilities stay the network's."""
+        action is the depth explorer's while it drives (``PolicyConfig.explore_until_seen``, ``approach_seen_goal``)
+        and STOP (0) whenever the arrival STOP fires (``arrival_stop_m``); the probabilities stay the network's."""
         text = np.asarray(obs["goal_embedding"], dtype=np.float32)
         if text.shape != (self.config.text_dim,):
             raise UserError(f"goal_embedding has shape {text.shape}, but this policy was trained with the "
@@ -154,11 +157,18 @@ class NavigationPolicy:
         if arrival or explore:
             odom = self._odometry(obs, "arrival STOP" if arrival else "depth explorer")
             seen_m = self._goal_memory.observe(obs["depth_m"], obs["goal_mask"], *odom)
-            if explore and not math.isfinite(seen_m):
+            seen = math.isfinite(seen_m)
+            searching = not seen and self.config.explore_until_seen
+            approaching = seen and self.approach_seen_goal and action != 0
+            if explore and (not seen or approaching):
                 self._explorer.observe(obs["depth_m"], *odom, bumped=bool(bumped))
-                explored = self._explorer.action(*odom)
-                if explored is not None:
-                    action = explored
+            move = None
+            if searching:
+                move = self._explorer.action(*odom)
+            elif approaching:
+                move = self._explorer.approach(self._goal_memory.points_m, *odom)
+            if move is not None:
+                action = move
             if arrival and seen_m <= self.arrival_stop_m:
                 action = 0
         return action, torch.softmax(logits[0], dim=-1).numpy(), float(values[0])
