@@ -220,7 +220,7 @@ def test_the_depth_explorer_is_placed_for_each_robots_camera(tiny_policy_dir, tm
     assert main(["run", "--backend", "sim", "--policy", str(explorer), "--camera", "zedx", "--goal", "bed",
                  "--max-steps", "3", "--image-size", "160x100", "--topdown", str(tmp_path / "t.png"), "--quiet",
                  "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["explorer"] == ("on until the goal is seen (depth from a camera "
+    assert json.loads(capsys.readouterr().out)["explorer"] == ("drives until the goal is seen (depth from a camera "
                                                                "0.8 m above the floor)")
     cropped = policy_camera(SimpleNamespace(config=SimpleNamespace(zedx=ZedXConfig(mount_height_m=0.75))))
     assert (cropped.mount_height_m, cropped.hfov_deg) == (0.75, 42.0)  # the ZED X cut to the ovon view

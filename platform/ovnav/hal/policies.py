@@ -140,7 +140,8 @@ class CheckpointPolicy:
 def takes_depth(name: str | None) -> bool:
     """Whether the policy ``name`` (as ``build_policy`` takes it) reads the depth image: a checkpoint with the
     goal-depth or the free-space input, the arrival STOP or the depth explorer (``PolicyConfig.goal_depth_input``,
-    ``free_space_input``, ``arrival_stop_m``, ``explore_until_seen``). Reads the checkpoint's config only."""
+    ``free_space_input``, ``arrival_stop_m``, ``explore_until_seen``, ``approach_seen_goal``). Reads the checkpoint's
+    config only."""
     from ovnav.nav.teachers import TEACHERS
 
     name = name or DEFAULT_POLICY

@@ -270,9 +270,13 @@ def run(args: argparse.Namespace) -> int:
         in_force = checkpoint.policy.arrival_stop_m
         summary["arrival_stop"] = (f"{in_force:g} m" if in_force is not None
                                    else f"off on the {mask_source(args)} segmenter's masks")
-    height_m = getattr(getattr(checkpoint, "policy", None), "explorer_camera_height_m", None)
+    navigator = getattr(checkpoint, "policy", None)
+    height_m = getattr(navigator, "explorer_camera_height_m", None)
     if height_m is not None:
-        summary["explorer"] = f"on until the goal is seen (depth from a camera {height_m:g} m above the floor)"
+        drives = [what for what, on in (("until the goal is seen", navigator.config.explore_until_seen),
+                                        ("to where it was seen", navigator.approach_seen_goal)) if on]
+        summary["explorer"] = (f"drives {' and '.join(drives) or 'never (off on these masks)'} (depth from a camera "
+                               f"{height_m:g} m above the floor)")
     if agreement is not None:
         summary["agreement"] = agreement.report()
     if args.record is not None:

@@ -162,7 +162,7 @@ def evaluate(config: EnvConfig, episodes: list[Episode], policy_spec: str, seeds
         raise UserError(f"STOP margins replay the network's own STOPs, but {policy_spec}'s depth explorer drives "
                         "instead of it, so a raised STOP would not end those steps; sweep a copy without it "
                         "(platform policy stop-offset CKPT --offset 0 --explore off --approach off --out DIR)")
-    trained_with = getattr(getattr(first, "config", None), "text_encoder", None)
+    trained_with = getattr(acting_config, "text_encoder", None)
     if trained_with and trained_with != config.text_encoder:
         config = replace(config, text_encoder=trained_with)  # goal embeddings as the checkpoint expects
     if workers > 1:

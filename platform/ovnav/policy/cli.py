@@ -200,6 +200,7 @@ def _stop_offset(args: argparse.Namespace) -> int:
                                                       "explore_until_seen": explore,
                                                       "previous_explore_until_seen": source.config.explore_until_seen,
                                                       "approach_seen_goal": approach,
+                                                      "previous_approach_seen_goal": source.config.approach_seen_goal,
                                                       "commit": source.metadata.get("commit")}]
     path = save_checkpoint(args.out, model, **kept, stop_logit_offsets=history)
     rule = "" if arrival is None else f", the arrival STOP at {arrival:g} m"
